@@ -1,0 +1,192 @@
+// facefit: command dispatch, flag parsing and the exit-code contract
+// (0 success, 2 bad input or flags, 1 internal failure).
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <set>
+
+#include "apps/command.h"
+#include "facefit/util/errors.h"
+
+namespace facefit::app {
+namespace {
+
+std::vector<Command>& Registry() {
+  static std::vector<Command> registry;
+  return registry;
+}
+
+std::string Basename(const std::string& path) {
+  return std::filesystem::path(path).filename().string();
+}
+
+bool IsAppFlag(const gflags::CommandLineFlagInfo& flag) {
+  const std::string dir = std::filesystem::path(flag.filename).parent_path().filename().string();
+  return dir == "apps";
+}
+
+bool CommandTakesFlag(const Command& command, const gflags::CommandLineFlagInfo& flag) {
+  if (!IsAppFlag(flag)) return true;  // gflags' and glog's own flags (--flagfile, --v, ...).
+  const std::string file = Basename(flag.filename);
+  return std::any_of(command.flags.begin(), command.flags.end(),
+                     [&](const std::string& entry) { return entry == file || entry == flag.name; });
+}
+
+void PrintCommandList() {
+  std::cout << "facefit: template fitting of 3D face scans (SICP alignment, thin-shell fit).\n\n"
+               "Usage: facefit COMMAND [flags]\n       facefit COMMAND --help\n\nCommands:\n";
+  std::vector<Command> sorted = Registry();
+  std::sort(sorted.begin(), sorted.end(),
+            [](const Command& a, const Command& b) { return a.name < b.name; });
+  for (const Command& command : sorted) {
+    std::cout << "  " << command.name << std::string(16 - std::min<size_t>(15, command.name.size()), ' ')
+              << command.summary << "\n";
+  }
+  std::cout << "\nEvery command takes --flagfile=configs/NAME.flags and --v=1 (full solver "
+               "reports).\nExit codes: 0 success, 2 bad input or flags, 1 internal failure.\n";
+}
+
+void PrintCommandHelp(const Command& command) {
+  std::cout << "facefit " << command.name << ": " << command.summary << "\n\nUsage: facefit "
+            << command.name << " " << command.usage << "\n\nFlags:\n";
+  std::vector<gflags::CommandLineFlagInfo> flags;
+  gflags::GetAllFlags(&flags);
+  for (const auto& flag : flags) {
+    if (!IsAppFlag(flag) || !CommandTakesFlag(command, flag)) continue;
+    std::cout << "  --" << flag.name << " (" << flag.type << ", default "
+              << (flag.default_value.empty() ? "\"\"" : flag.default_value) << ")\n      "
+              << flag.description << "\n";
+  }
+  std::cout << "\nCommon: --flagfile=FILE (a preset from configs/), --v=1 (verbose reports).\n";
+}
+
+// Parses `--name=value`, `--name value`, `--flag`, `--noflag` and `--flagfile=F`. gflags' own
+// parser exits with code 1 on a bad flag; we need one message and code 2.
+std::vector<std::string> ParseFlags(const Command& command, const std::vector<std::string>& args,
+                                    const char* program, bool* wants_help) {
+  std::vector<std::string> positional;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    if (arg == "--") {
+      positional.insert(positional.end(), args.begin() + i + 1, args.end());
+      break;
+    }
+    if (arg.size() < 2 || arg[0] != '-') {
+      positional.push_back(arg);
+      continue;
+    }
+    std::string body = arg.substr(arg[1] == '-' ? 2 : 1);
+    std::string name = body, value;
+    bool has_value = false;
+    if (const size_t eq = body.find('='); eq != std::string::npos) {
+      name = body.substr(0, eq);
+      value = body.substr(eq + 1);
+      has_value = true;
+    }
+    if (name == "help" || name == "helpfull" || name == "h") {
+      *wants_help = true;
+      continue;
+    }
+    gflags::CommandLineFlagInfo info;
+    if (!gflags::GetCommandLineFlagInfo(name.c_str(), &info)) {
+      if (!has_value && name.rfind("no", 0) == 0 &&
+          gflags::GetCommandLineFlagInfo(name.substr(2).c_str(), &info) && info.type == "bool") {
+        name = name.substr(2);
+        value = "false";
+        has_value = true;
+      } else {
+        throw InputError("--" + name + ": unknown flag for 'facefit " + command.name +
+                         "' (see facefit " + command.name + " --help)");
+      }
+    }
+    if (!CommandTakesFlag(command, info)) {
+      throw InputError("--" + name + ": not a flag of 'facefit " + command.name + "' (see facefit " +
+                       command.name + " --help)");
+    }
+    if (!has_value) {
+      if (info.type == "bool") {
+        value = "true";
+      } else if (i + 1 < args.size()) {
+        value = args[++i];
+      } else {
+        ThrowExpected("--" + name, "a " + info.type + " value", "nothing");
+      }
+    }
+    if (name == "flagfile") {
+      if (!std::filesystem::is_regular_file(value)) {
+        ThrowExpected("--flagfile", "a readable flags file", "'" + value + "' (no such file)");
+      }
+      // Flags of other commands in a shared preset are fine; unknown names are not.
+      if (!gflags::ReadFromFlagsFile(value, program, /*errors_are_fatal=*/false)) {
+        throw InputError(value + ": bad flags file (gflags' message above names the line)");
+      }
+      continue;
+    }
+    const std::string result = gflags::SetCommandLineOption(name.c_str(), value.c_str());
+    if (result.empty()) {
+      ThrowExpected("--" + name, "a valid " + info.type + " value (" + info.description + ")",
+                    "'" + value + "'");
+    }
+  }
+  return positional;
+}
+
+}  // namespace
+
+bool RegisterCommand(Command command) {
+  Registry().push_back(std::move(command));
+  return true;
+}
+
+const std::vector<Command>& Commands() { return Registry(); }
+
+}  // namespace facefit::app
+
+int main(int argc, char** argv) {
+  using namespace facefit::app;
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  if (argc < 2 || std::string(argv[1]) == "help" || std::string(argv[1]) == "--help" ||
+      std::string(argv[1]) == "-h") {
+    if (argc >= 3) {
+      for (const Command& command : Commands()) {
+        if (command.name == argv[2]) {
+          PrintCommandHelp(command);
+          return 0;
+        }
+      }
+    }
+    PrintCommandList();
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string name = argv[1];
+  const Command* command = nullptr;
+  for (const Command& candidate : Commands()) {
+    if (candidate.name == name) command = &candidate;
+  }
+  if (command == nullptr) {
+    std::cerr << "facefit: unknown command '" << name << "' (see facefit help)\n";
+    return 2;
+  }
+  try {
+    bool wants_help = false;
+    const std::vector<std::string> positional = ParseFlags(
+        *command, std::vector<std::string>(argv + 2, argv + argc), argv[0], &wants_help);
+    if (wants_help) {
+      PrintCommandHelp(*command);
+      return 0;
+    }
+    return command->run(positional);
+  } catch (const facefit::InputError& error) {
+    std::cerr << "facefit " << name << ": error: " << error.what() << "\n";
+    return 2;
+  } catch (const std::exception& error) {
+    std::cerr << "facefit " << name << ": internal error: " << error.what() << "\n";
+    return 1;
+  }
+}
