@@ -29,5 +29,19 @@ test-sanitize: deps
 	@cmake --build $(SANITIZE_DIR) -j $(JOBS)
 	@cd $(SANITIZE_DIR) && ctest --output-on-failure -j $(JOBS)
 
+# libFuzzer targets (clang; tests/fuzz/run_fuzzers.sh): each parser for FUZZ_RUNS executions, or
+# FUZZ_SMOKE_SECONDS seconds each for the smoke run. Crashing inputs: $(FUZZ_DIR)/fuzz/artifacts/.
+FUZZ_DIR ?= build-fuzz
+FUZZ_RUNS ?= 1000000
+FUZZ_SMOKE_SECONDS ?= 5
+.PHONY: fuzz fuzz-smoke
+fuzz:
+	@FACEFIT_WITH_CLANG=1 bash scripts/install_deps.sh
+	@JOBS=$(JOBS) bash tests/fuzz/run_fuzzers.sh $(FUZZ_DIR) runs $(FUZZ_RUNS)
+
+fuzz-smoke:
+	@FACEFIT_WITH_CLANG=1 bash scripts/install_deps.sh
+	@JOBS=$(JOBS) bash tests/fuzz/run_fuzzers.sh $(FUZZ_DIR) seconds $(FUZZ_SMOKE_SECONDS)
+
 clean:
 	rm -rf $(BUILD_DIR) $(SANITIZE_DIR)

@@ -1,0 +1,39 @@
+// Flags of the run report; see flags_report.h.
+#include "apps/flags_report.h"
+
+#include "facefit/util/errors.h"
+
+DEFINE_string(report_title, "facefit run", "Heading of the report page (any text).");
+DEFINE_string(report_colormap, "turbo",
+              "Colour map of distance and error pictures. Options are: turbo|viridis|coolwarm.");
+DEFINE_double(report_distance_max, 0.0,
+              "Top of the distance colour range in scan units (>= 0); 0 = the 95th percentile of "
+              "the aligned template's distances to the scan.");
+DEFINE_double(report_error_max, 0.0,
+              "Top of the ground-truth error colour range in scan units (>= 0); 0 = the 95th "
+              "percentile of the final errors.");
+DEFINE_int32(report_image_width, 480, "Width of the report's main pictures in pixels (16..8192).");
+DEFINE_int32(report_image_height, 560, "Height of the report's main pictures in pixels (16..8192).");
+DEFINE_int32(report_supersample, 2,
+             "Anti-aliasing: samples per pixel along each axis (1..8; 1 = none).");
+
+namespace facefit::app {
+
+ReportOptions ReportOptionsFromFlags() {
+  ReportOptions options;
+  options.title = FLAGS_report_title;
+  options.colormap = ParseColormap(FLAGS_report_colormap, "--report_colormap");
+  options.distance_max = FLAGS_report_distance_max;
+  options.error_max = FLAGS_report_error_max;
+  options.pictures.width = FLAGS_report_image_width;
+  options.pictures.height = FLAGS_report_image_height;
+  options.pictures.supersample = FLAGS_report_supersample;
+  try {
+    options.Check();
+  } catch (const InputError& error) {
+    throw InputError(std::string("report flags: ") + error.what());
+  }
+  return options;
+}
+
+}  // namespace facefit::app

@@ -1,0 +1,366 @@
+#include "solvers/closed_form/shell_system.h"
+
+#include <glog/logging.h>
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseCholesky>
+#include <cmath>
+#include <vector>
+
+#include "facefit/geometry/cotmatrix.h"
+#include "facefit/mesh/normals.h"
+#include "facefit/mesh/topology.h"
+#include "facefit/util/errors.h"
+
+namespace facefit {
+namespace {
+
+using SparseMatrix = Eigen::SparseMatrix<double>;
+
+// Values of `matrix` laid out on the non-zeros of `pattern` (whose pattern contains matrix's).
+Eigen::VectorXd ValuesOnPattern(const SparseMatrix& pattern, const SparseMatrix& matrix) {
+  Eigen::VectorXd values = Eigen::VectorXd::Zero(pattern.nonZeros());
+  std::vector<int> position(pattern.rows(), -1);
+  for (int col = 0; col < pattern.outerSize(); ++col) {
+    for (int k = pattern.outerIndexPtr()[col]; k < pattern.outerIndexPtr()[col + 1]; ++k) {
+      position[pattern.innerIndexPtr()[k]] = k;
+    }
+    for (SparseMatrix::InnerIterator it(matrix, col); it; ++it) {
+      CHECK_GE(position[it.row()], 0) << "matrix entry outside the merged pattern";
+      values[position[it.row()]] += it.value();
+    }
+    for (int k = pattern.outerIndexPtr()[col]; k < pattern.outerIndexPtr()[col + 1]; ++k) {
+      position[pattern.innerIndexPtr()[k]] = -1;
+    }
+  }
+  return values;
+}
+
+}  // namespace
+
+std::string ShellEnergyName(ShellEnergy energy) {
+  switch (energy) {
+    case ShellEnergy::kPaper:
+      return "paper";
+    case ShellEnergy::kVariational:
+      return "variational";
+  }
+  return "unknown";
+}
+
+ShellEnergy ParseShellEnergy(const std::string& name, const std::string& where) {
+  if (name == "paper") return ShellEnergy::kPaper;
+  if (name == "variational") return ShellEnergy::kVariational;
+  ThrowExpected(where, "one of paper|variational", "'" + name + "'");
+}
+
+std::string ShellLinearSolverName(ShellLinearSolver solver) {
+  switch (solver) {
+    case ShellLinearSolver::kCholmodSupernodal:
+      return "cholmod";
+    case ShellLinearSolver::kSimplicialLdlt:
+      return "ldlt";
+    case ShellLinearSolver::kConjugateGradient:
+      return "cg";
+  }
+  return "unknown";
+}
+
+ShellLinearSolver ParseShellLinearSolver(const std::string& name, const std::string& where) {
+  if (name == "cholmod") return ShellLinearSolver::kCholmodSupernodal;
+  if (name == "ldlt") return ShellLinearSolver::kSimplicialLdlt;
+  if (name == "cg") return ShellLinearSolver::kConjugateGradient;
+  ThrowExpected(where, "one of cholmod|ldlt|cg", "'" + name + "'");
+}
+
+std::string ShellNormalizationName(ShellNormalization normalization) {
+  switch (normalization) {
+    case ShellNormalization::kLocalEdgeLength:
+      return "local";
+    case ShellNormalization::kMeanEdgeLength:
+      return "mean_edge";
+  }
+  return "unknown";
+}
+
+ShellNormalization ParseShellNormalization(const std::string& name, const std::string& where) {
+  if (name == "local") return ShellNormalization::kLocalEdgeLength;
+  if (name == "mean_edge") return ShellNormalization::kMeanEdgeLength;
+  ThrowExpected(where, "one of local|mean_edge", "'" + name + "'");
+}
+
+ShellOperators ComputeShellOperators(const Points& positions, const Triangles& triangles,
+                                     const ShellOperatorOptions& options) {
+  if (triangles.rows() == 0) ThrowExpected("template", "at least one triangle", "none");
+  ShellOperators ops;
+  ops.length_unit = MeanEdgeLength(positions, triangles);
+  if (!(ops.length_unit > 0.0) || !std::isfinite(ops.length_unit)) {
+    ThrowExpected("template", "a positive finite mean edge length",
+                  std::to_string(ops.length_unit));
+  }
+  const Points normalised = positions / ops.length_unit;
+  ops.cotangent = CotangentMatrix(normalised, triangles);
+  if (options.normalization == ShellNormalization::kLocalEdgeLength) {
+    // A regular unit-edge vertex has -C_ii = 4 * (its Voronoi area), equilateral or square.
+    ops.mass = -0.25 * ops.cotangent.diagonal();
+  } else {
+    ops.mass = MassMatrix(normalised, triangles, options.mass_type).diagonal();
+  }
+  for (int i = 0; i < ops.mass.size(); ++i) {
+    if (!(ops.mass[i] > 0.0) || !std::isfinite(ops.mass[i])) {
+      ThrowExpected("template vertex " + std::to_string(i),
+                    "a vertex with area (used by a non-degenerate triangle)",
+                    "mass " + std::to_string(ops.mass[i]) +
+                        " (remove unreferenced vertices and degenerate triangles first)");
+    }
+  }
+  ops.laplacian = ops.mass.cwiseInverse().asDiagonal() * ops.cotangent;
+  ops.laplacian.makeCompressed();
+  return ops;
+}
+
+void ShellSystemOptions::Check() const {
+  if (!(cg_tolerance > 0.0 && cg_tolerance < 1.0)) {
+    ThrowExpected("ShellSystemOptions::cg_tolerance", "a value in (0, 1)",
+                  std::to_string(cg_tolerance));
+  }
+  if (cg_max_iterations < 1) {
+    ThrowExpected("ShellSystemOptions::cg_max_iterations", "an integer >= 1",
+                  std::to_string(cg_max_iterations));
+  }
+}
+
+struct ShellSystem::Impl {
+  // Paper energy only: L^2 (for Energy() and PaperOperator()).
+  SparseMatrix laplacian_squared;
+  // K's fixed pattern (full symmetric storage) and the values of its fixed terms on it:
+  // paper: L'L, L'L^2 + L^2'L, L^2'L^2; variational: -C, C M^-1 C (third unused).
+  SparseMatrix matrix;
+  Eigen::VectorXd term_values[3];
+  std::vector<int> diagonal_position;  // Index into matrix's values of (i, i).
+  // Connected parts of the template: each needs a positive weight for K to be definite.
+  Eigen::VectorXi component;
+  int num_components = 0;
+
+  double ks = 0.0, kb = 0.0, kc = 0.0;
+  Eigen::VectorXd weights;
+  bool factorized = false;
+  bool analysed = false;
+
+  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> cholmod;
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt;
+  Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper> cg;
+  mutable int last_cg_iterations = 0;
+};
+
+ShellSystem::ShellSystem(ShellOperators operators, const ShellSystemOptions& options)
+    : operators_(std::move(operators)), options_(options), impl_(std::make_unique<Impl>()) {
+  options_.Check();
+  const int n = num_vertices();
+  CHECK_EQ(operators_.laplacian.rows(), n);
+  CHECK_EQ(operators_.cotangent.rows(), n);
+
+  SparseMatrix terms[3];
+  if (options_.energy == ShellEnergy::kPaper) {
+    const SparseMatrix& L = operators_.laplacian;
+    const SparseMatrix Lt = L.transpose();
+    impl_->laplacian_squared = L * L;
+    const SparseMatrix L2t = impl_->laplacian_squared.transpose();
+    const SparseMatrix cross = Lt * impl_->laplacian_squared;
+    terms[0] = Lt * L;
+    terms[1] = cross + SparseMatrix(cross.transpose());
+    terms[2] = L2t * impl_->laplacian_squared;
+  } else {
+    const SparseMatrix& C = operators_.cotangent;
+    terms[0] = -C;
+    terms[1] = C * operators_.mass.cwiseInverse().asDiagonal() * C;
+    terms[2] = SparseMatrix(n, n);
+  }
+  SparseMatrix identity(n, n);
+  identity.setIdentity();
+  impl_->matrix = terms[0] + terms[1] + terms[2] + identity;
+  impl_->matrix.makeCompressed();
+  for (int t = 0; t < 3; ++t) impl_->term_values[t] = ValuesOnPattern(impl_->matrix, terms[t]);
+  impl_->diagonal_position.assign(n, -1);
+  for (int col = 0; col < n; ++col) {
+    for (int k = impl_->matrix.outerIndexPtr()[col]; k < impl_->matrix.outerIndexPtr()[col + 1];
+         ++k) {
+      if (impl_->matrix.innerIndexPtr()[k] == col) impl_->diagonal_position[col] = k;
+    }
+  }
+
+  // Components over the cotangent pattern (an edge of the mesh couples its two vertices).
+  std::vector<int> parent(n);
+  for (int i = 0; i < n; ++i) parent[i] = i;
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (int col = 0; col < n; ++col) {
+    for (SparseMatrix::InnerIterator it(operators_.cotangent, col); it; ++it) {
+      parent[find(static_cast<int>(it.row()))] = find(col);
+    }
+  }
+  impl_->component.resize(n);
+  std::vector<int> label(n, -1);
+  for (int i = 0; i < n; ++i) {
+    const int root = find(i);
+    if (label[root] < 0) label[root] = impl_->num_components++;
+    impl_->component[i] = label[root];
+  }
+  impl_->cholmod.cholmod().print = 0;  // We report a failed factorisation ourselves.
+}
+
+ShellSystem::~ShellSystem() = default;
+
+int ShellSystem::matrix_nonzeros() const { return static_cast<int>(impl_->matrix.nonZeros()); }
+
+int ShellSystem::last_cg_iterations() const { return impl_->last_cg_iterations; }
+
+void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights) {
+  const int n = num_vertices();
+  if (!(ks >= 0.0 && kb >= 0.0 && ks + kb > 0.0 && std::isfinite(ks) && std::isfinite(kb))) {
+    ThrowExpected("shell coefficients (ks, kb)", "ks >= 0, kb >= 0, not both 0",
+                  "(" + std::to_string(ks) + ", " + std::to_string(kb) + ")");
+  }
+  if (!(kc > 0.0 && std::isfinite(kc))) {
+    ThrowExpected("fit coefficient kc", "a positive finite value", std::to_string(kc));
+  }
+  CHECK_EQ(weights.size(), n);
+  std::vector<bool> anchored(impl_->num_components, false);
+  for (int i = 0; i < n; ++i) {
+    CHECK(weights[i] >= 0.0 && std::isfinite(weights[i])) << "weight " << i << " = " << weights[i];
+    if (weights[i] > 0.0) anchored[impl_->component[i]] = true;
+  }
+  for (int c = 0; c < impl_->num_components; ++c) {
+    if (!anchored[c]) {
+      ThrowExpected("shell fit", "an accepted pair on every connected part of the template",
+                    "none on part " + std::to_string(c) + " of " +
+                        std::to_string(impl_->num_components) +
+                        " (the scan does not cover it, or the rejection rules removed every pair)");
+    }
+  }
+
+  double c[3];
+  if (options_.energy == ShellEnergy::kPaper) {
+    c[0] = ks * ks;
+    c[1] = -ks * kb;
+    c[2] = kb * kb;
+  } else {
+    c[0] = ks;
+    c[1] = kb;
+    c[2] = 0.0;
+  }
+  Eigen::Map<Eigen::VectorXd> values(impl_->matrix.valuePtr(), impl_->matrix.nonZeros());
+  values = c[0] * impl_->term_values[0] + c[1] * impl_->term_values[1] +
+           c[2] * impl_->term_values[2];
+  for (int i = 0; i < n; ++i) values[impl_->diagonal_position[i]] += kc * weights[i];
+  impl_->ks = ks;
+  impl_->kb = kb;
+  impl_->kc = kc;
+  impl_->weights = weights;
+  impl_->factorized = false;
+
+  bool definite = true;
+  switch (options_.linear_solver) {
+    case ShellLinearSolver::kCholmodSupernodal:
+      if (!impl_->analysed) impl_->cholmod.analyzePattern(impl_->matrix);
+      impl_->cholmod.factorize(impl_->matrix);
+      definite = impl_->cholmod.info() == Eigen::Success;
+      break;
+    case ShellLinearSolver::kSimplicialLdlt:
+      if (!impl_->analysed) impl_->ldlt.analyzePattern(impl_->matrix);
+      impl_->ldlt.factorize(impl_->matrix);
+      definite = impl_->ldlt.info() == Eigen::Success && impl_->ldlt.vectorD().minCoeff() > 0.0;
+      break;
+    case ShellLinearSolver::kConjugateGradient:
+      impl_->cg.setTolerance(options_.cg_tolerance);
+      impl_->cg.setMaxIterations(options_.cg_max_iterations);
+      impl_->cg.compute(impl_->matrix);
+      definite = impl_->cg.info() == Eigen::Success;
+      break;
+  }
+  impl_->analysed = true;
+  if (!definite) {
+    ThrowExpected("shell fit", "a positive definite system",
+                  "a failed " + ShellLinearSolverName(options_.linear_solver) +
+                      " factorisation (coefficients or weights too extreme)");
+  }
+  impl_->factorized = true;
+}
+
+Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
+                                   const Eigen::MatrixXd* initial_guess) const {
+  CHECK(impl_->factorized) << "Solve() before a successful Factorize()";
+  const int n = num_vertices();
+  CHECK_EQ(targets.rows(), n);
+  Eigen::MatrixXd rhs(n, targets.cols());
+  for (int i = 0; i < n; ++i) {
+    // Rejected rows may hold anything (NaN included); they must not reach the solve.
+    rhs.row(i) = impl_->weights[i] > 0.0 ? (impl_->kc * impl_->weights[i] * targets.row(i)).eval()
+                                         : Eigen::RowVectorXd::Zero(targets.cols());
+  }
+  impl_->last_cg_iterations = 0;
+  switch (options_.linear_solver) {
+    case ShellLinearSolver::kCholmodSupernodal:
+      return impl_->cholmod.solve(rhs);
+    case ShellLinearSolver::kSimplicialLdlt:
+      return impl_->ldlt.solve(rhs);
+    case ShellLinearSolver::kConjugateGradient:
+      break;
+  }
+  Eigen::MatrixXd solution(n, targets.cols());
+  for (int col = 0; col < rhs.cols(); ++col) {
+    const Eigen::VectorXd guess = initial_guess != nullptr
+                                      ? Eigen::VectorXd(initial_guess->col(col))
+                                      : Eigen::VectorXd::Zero(n);
+    solution.col(col) = impl_->cg.solveWithGuess(rhs.col(col), guess);
+    impl_->last_cg_iterations += static_cast<int>(impl_->cg.iterations());
+    if (impl_->cg.info() != Eigen::Success) {
+      LOG(WARNING) << "shell fit: conjugate gradients stopped after " << impl_->cg.iterations()
+                   << " iterations at relative residual " << impl_->cg.error() << " (tolerance "
+                   << options_.cg_tolerance << "); raise cg_max_iterations or use cholmod";
+    }
+  }
+  return solution;
+}
+
+ShellSystem::EnergyTerms ShellSystem::Energy(const Eigen::MatrixXd& d,
+                                             const Eigen::MatrixXd& targets) const {
+  CHECK(impl_->factorized) << "Energy() before a successful Factorize()";
+  const int n = num_vertices();
+  CHECK_EQ(d.rows(), n);
+  CHECK_EQ(targets.rows(), n);
+  EnergyTerms energy;
+  energy.shell = ShellEnergyAt(d, impl_->ks, impl_->kb);
+  for (int i = 0; i < n; ++i) {
+    if (impl_->weights[i] > 0.0) {
+      energy.fit += impl_->kc * impl_->weights[i] * (d.row(i) - targets.row(i)).squaredNorm();
+    }
+  }
+  return energy;
+}
+
+double ShellSystem::ShellEnergyAt(const Eigen::MatrixXd& d, double ks, double kb) const {
+  CHECK_EQ(d.rows(), num_vertices());
+  if (options_.energy == ShellEnergy::kPaper) {
+    const Eigen::MatrixXd Ld = operators_.laplacian * d;
+    return (-ks * Ld + kb * (operators_.laplacian * Ld)).squaredNorm();
+  }
+  const Eigen::MatrixXd Cd = operators_.cotangent * d;
+  return -ks * (d.array() * Cd.array()).sum() +
+         kb * (operators_.mass.cwiseInverse().asDiagonal() * Cd).cwiseProduct(Cd).sum();
+}
+
+Eigen::SparseMatrix<double, Eigen::RowMajor> ShellSystem::PaperOperator(double ks,
+                                                                       double kb) const {
+  const SparseMatrix& L = operators_.laplacian;
+  const SparseMatrix L2 =
+      options_.energy == ShellEnergy::kPaper ? impl_->laplacian_squared : SparseMatrix(L * L);
+  Eigen::SparseMatrix<double, Eigen::RowMajor> A = -ks * L + kb * L2;
+  A.makeCompressed();
+  return A;
+}
+
+}  // namespace facefit

@@ -1,0 +1,171 @@
+#pragma once
+// The thin-shell fit of method.md section 2 (paper eq. 4-5) as one sparse linear system, built
+// once and solved many times (libigl's arap_precomputation / arap_solve shape).
+//
+// Unknowns: a displacement d_i per template vertex (#V by k; k = 3 for positions, 2 or 3 for the
+// texture problem of eq. 6, which has the same matrix). Targets t_i (for the shape fit
+// t_i = c_i - p_i, the closest scan point minus the rest position) and per-vertex weights w_i.
+//
+//   paper       (eq. 5)  E(d) = || (-ks L + kb L^2) d ||^2            + kc sum_i w_i |d_i - t_i|^2
+//   variational          E(d) = ks d'(-C)d + kb d' C M^-1 C d         + kc sum_i w_i |d_i - t_i|^2
+//
+// with C the cotangent matrix, M the lumped mass and L = M^-1 C, all on the rest shape (the
+// aligned, undeformed template). The minimiser solves K d = kc W t with
+//
+//   paper:       K = ks^2 L'L - ks kb (L'L^2 + L^2'L) + kb^2 L^2'L^2 + kc W
+//   variational: K = ks (-C) + kb C M^-1 C + kc W
+//
+// Only ks, kb, kc and W change between solves; the sparsity pattern of K never does. So the
+// three fixed products are formed once on one merged pattern, the symbolic factorisation is done
+// once, and every Factorize() only refills values and refactorises numerically. Each Solve()
+// handles all k right-hand-side columns with that one factorisation.
+//
+// Normalised unit (why the coefficients mean the same for any scan unit and template
+// resolution): the operators are computed on the rest positions divided by their mean edge
+// length h, i.e. a template with unit mean edge length (the unit of method.md section 8's
+// prototype, whose measurements the default schedule comes from). C is scale invariant; M is the
+// area in that unit. Displacements, targets and energies stay in the caller's units (the energy
+// is quadratic in them), so scaling the scan by s scales the solution by s and leaves
+// ks, kb, kc meaning the same. Because the unit is the edge length, a coefficient weighs a
+// vertex's ring against its own fit term identically on a coarse and a fine template (per-vertex
+// stencil invariance); it does not make the physical stiffness per millimetre identical across
+// resolutions.
+
+#include <Eigen/Core>
+#include <Eigen/Sparse>
+#include <memory>
+#include <string>
+
+#include "facefit/geometry/massmatrix.h"
+#include "facefit/mesh/mesh.h"
+
+namespace facefit {
+
+enum class ShellEnergy {
+  kPaper,        // Eq. 5: ||(-ks L + kb L^2) d||^2 + fit.
+  kVariational,  // Membrane + thin plate (Botsch & Sorkine 2008): ks d'(-C)d + kb d'CM^-1Cd + fit.
+};
+
+enum class ShellLinearSolver {
+  kCholmodSupernodal,  // CHOLMOD supernodal LLT (Eigen CholmodSupport).
+  kSimplicialLdlt,     // Eigen SimplicialLDLT.
+  kConjugateGradient,  // Eigen ConjugateGradient, Jacobi preconditioner, warm-started.
+};
+
+// "paper", "variational" / "cholmod", "ldlt", "cg"; the parsers throw InputError naming `where`
+// and the valid values.
+std::string ShellEnergyName(ShellEnergy energy);
+ShellEnergy ParseShellEnergy(const std::string& name, const std::string& where);
+std::string ShellLinearSolverName(ShellLinearSolver solver);
+ShellLinearSolver ParseShellLinearSolver(const std::string& name, const std::string& where);
+
+// How the operators are made unit-free (see the file comment).
+enum class ShellNormalization {
+  // M_ii = -C_ii / 4: each vertex's area measured in units of its own edge length (exactly the
+  // Voronoi area of a regular vertex of unit edge length, valence 6 equilateral or valence 4
+  // square). L = M^-1 C then has O(1) entries everywhere, so K stays well conditioned on
+  // templates whose density varies (ICT: vertex areas spanning 1300x).
+  kLocalEdgeLength,
+  // The lumped mass (massmatrix.h) of the template scaled to unit mean edge length: method.md
+  // section 8's prototype. On a non-uniform template the paper matrix becomes an order-8
+  // operator with condition ~1e17 (ICT) and a double-precision factorisation loses the solution.
+  kMeanEdgeLength,
+};
+
+std::string ShellNormalizationName(ShellNormalization normalization);  // "local" / "mean_edge"
+ShellNormalization ParseShellNormalization(const std::string& name, const std::string& where);
+
+struct ShellOperatorOptions {
+  // Default kLocalEdgeLength (well conditioned; equal to kMeanEdgeLength on a uniform template).
+  ShellNormalization normalization = ShellNormalization::kLocalEdgeLength;
+  // Lumped mass used by kMeanEdgeLength. Default kVoronoi.
+  MassType mass_type = MassType::kVoronoi;
+};
+
+// The rest shape's operators in the normalised unit (see the file comment).
+struct ShellOperators {
+  // h: the rest positions' mean edge length, in the caller's units (reported; the operators
+  // below do not depend on it).
+  double length_unit = 1.0;
+  // #V by #V cotangent matrix C (scale invariant; negative semi-definite).
+  Eigen::SparseMatrix<double> cotangent;
+  // #V lumped mass M_ii in normalised units; every entry > 0.
+  Eigen::VectorXd mass;
+  // #V by #V Laplace-Beltrami operator L = M^-1 C in normalised units.
+  Eigen::SparseMatrix<double> laplacian;
+};
+
+// positions: #V by 3 rest positions, any unit. triangles: #F by 3. Throws InputError when the
+// mesh has no edge length or a vertex has no area (unreferenced, or only degenerate triangles),
+// because L = M^-1 C does not exist there.
+ShellOperators ComputeShellOperators(const Points& positions, const Triangles& triangles,
+                                     const ShellOperatorOptions& options = {});
+
+struct ShellSystemOptions {
+  // Which energy K minimises. Default kPaper (eq. 5; method.md section 8 found it the more
+  // accurate of the two).
+  ShellEnergy energy = ShellEnergy::kPaper;
+  // Factorisation backend. Default kCholmodSupernodal (the fastest on face templates).
+  ShellLinearSolver linear_solver = ShellLinearSolver::kCholmodSupernodal;
+  // Conjugate gradients only: stop when |K x - b| <= cg_tolerance |b| for every column, (0, 1).
+  // Default 1e-10 (the solution then agrees with a factorisation to about 1e-8 relative).
+  double cg_tolerance = 1e-10;
+  // Conjugate gradients only: iteration cap per column, >= 1. Default 20000.
+  int cg_max_iterations = 20000;
+
+  // Throws InputError naming the field when a value is out of range.
+  void Check() const;
+};
+
+class ShellSystem {
+ public:
+  // `operators` from ComputeShellOperators on the rest shape. Forms the fixed products and their
+  // merged pattern; the symbolic factorisation happens on the first Factorize().
+  ShellSystem(ShellOperators operators, const ShellSystemOptions& options);
+  ~ShellSystem();
+  ShellSystem(const ShellSystem&) = delete;
+  ShellSystem& operator=(const ShellSystem&) = delete;
+
+  // Sets the coefficients (ks, kb >= 0, kc > 0) and the per-vertex weights (#V, each >= 0) and
+  // refactorises numerically. Throws InputError when K is not positive definite, which happens
+  // when some connected part of the template has no vertex with a positive weight.
+  void Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights);
+
+  // Minimiser of E for the current factorisation. targets: #V by k (rows of zero weight are
+  // ignored), caller's units. initial_guess (#V by k, may be null) only seeds conjugate
+  // gradients. Returns #V by k.
+  Eigen::MatrixXd Solve(const Eigen::MatrixXd& targets,
+                        const Eigen::MatrixXd* initial_guess = nullptr) const;
+
+  // E(d) with the current coefficients and weights (d, targets: #V by k, caller's units; the
+  // energy is in those units squared), split into its shell and fit parts.
+  struct EnergyTerms {
+    double shell = 0.0;
+    double fit = 0.0;
+    double total() const { return shell + fit; }
+  };
+  EnergyTerms Energy(const Eigen::MatrixXd& d, const Eigen::MatrixXd& targets) const;
+  // The shell part alone for any coefficients (no factorisation needed): ||A d||^2 (paper) or
+  // ks d'(-C)d + kb d'CM^-1Cd (variational). d: #V by k, caller's units.
+  double ShellEnergyAt(const Eigen::MatrixXd& d, double ks, double kb) const;
+
+  // Conjugate-gradient iterations of the last Solve() (sum over columns); 0 for factorisations.
+  int last_cg_iterations() const;
+
+  const ShellOperators& operators() const { return operators_; }
+  const ShellSystemOptions& options() const { return options_; }
+  int num_vertices() const { return static_cast<int>(operators_.mass.size()); }
+  // Non-zeros of K (full symmetric storage).
+  int matrix_nonzeros() const;
+  // The shell operator A = -ks L + kb L^2 of the paper energy for given coefficients, #V by #V
+  // (the Ceres twin builds one residual per row from it).
+  Eigen::SparseMatrix<double, Eigen::RowMajor> PaperOperator(double ks, double kb) const;
+
+ private:
+  struct Impl;
+  ShellOperators operators_;
+  ShellSystemOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace facefit

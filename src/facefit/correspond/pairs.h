@@ -1,0 +1,66 @@
+#pragma once
+// Closest-point pairs between moved template vertices and a scan surface, with the rejection
+// rules of method.md section 2: normals, scan boundary, template boundary, distance, trimming.
+// All positions are in the scan's frame and units.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "facefit/geometry/closest_point.h"
+#include "facefit/mesh/mesh.h"
+
+namespace facefit {
+
+struct PairOptions {
+  // Reject when the angle between query and scan normals is more than this (degrees, 0..180];
+  // 180 disables the test. Default 60 (method.md: the paper's "greater than" is a slip).
+  double max_normal_angle_deg = 60.0;
+  // Reject pairs whose closest point lies on the scan's boundary. Default true.
+  bool reject_scan_boundary = true;
+  // Reject queries flagged as template boundary vertices. Default false.
+  bool reject_template_boundary = false;
+  // Reject pairs farther than this, in scan units; 0 disables. Default 0.
+  double max_distance = 0.0;
+  // Reject pairs farther than this multiple of the median distance of the pairs that survived
+  // the rules above; 0 disables. Default 0.
+  double max_distance_median_multiple = 0.0;
+  // After all rules, also reject this fraction [0, 1) of the accepted pairs, farthest first.
+  // Default 0.
+  double trim_fraction = 0.0;
+
+  // Throws InputError naming the field when a value is out of range.
+  void Check() const;
+};
+
+enum class PairStatus : std::uint8_t {
+  kAccepted,
+  kNormalAngle,
+  kScanBoundary,
+  kTemplateBoundary,
+  kDistance,
+  kTrimmed,
+};
+
+// One entry per query point (rejected pairs stay, with weight 0), so index i is query i.
+struct Pairs {
+  Points target;                    // #Q by 3: closest point c_i on the scan surface.
+  Points target_normal;             // #Q by 3: unit scan normal at c_i.
+  Eigen::VectorXd distance;         // #Q: |q_i - c_i|.
+  Eigen::VectorXd weight;           // #Q: 1 accepted, 0 rejected.
+  std::vector<PairStatus> status;   // #Q.
+
+  int size() const { return static_cast<int>(weight.size()); }
+  int NumAccepted() const;
+  // Root mean square distance over accepted pairs (0 when none).
+  double AcceptedRms() const;
+};
+
+// Pairs every row of `query_points` with its closest point on `scan`. `query_normals` (#Q by 3,
+// unit) may be empty, which disables the normal test; `query_on_boundary` (#Q) may be empty,
+// which disables the template-boundary test.
+Pairs FindPairs(const Points& query_points, const Points& query_normals,
+                const std::vector<bool>& query_on_boundary, const SurfaceIndex& scan,
+                const PairOptions& options);
+
+}  // namespace facefit

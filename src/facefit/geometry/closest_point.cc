@@ -1,0 +1,386 @@
+#include "facefit/geometry/closest_point.h"
+
+#include <glog/logging.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <memory>
+#include <nanoflann.hpp>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "facefit/geometry/point_triangle.h"
+#include "facefit/mesh/normals.h"
+#include "facefit/mesh/topology.h"
+#include "facefit/util/errors.h"
+
+namespace facefit {
+namespace {
+
+// nanoflann view of a packed x, y, z array.
+struct PackedPoints {
+  std::vector<double> xyz;
+  size_t kdtree_get_point_count() const { return xyz.size() / 3; }
+  double kdtree_get_pt(size_t i, size_t dim) const { return xyz[3 * i + dim]; }
+  template <class BoundingBox>
+  bool kdtree_get_bbox(BoundingBox&) const {
+    return false;
+  }
+};
+
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PackedPoints>,
+                                                   PackedPoints, 3, std::uint32_t>;
+
+// Points per k-d tree leaf: larger than nanoflann's default of 10, as leaves are contiguous in
+// memory (StoreInTreeOrder) while every tree level costs a cache miss.
+constexpr int kLeafSize = 16;
+
+// Relative slack on every pruning bound, far above the rounding of the squared distances the
+// k-d tree compares (a few ulps) so that rounding can never prune the true closest triangle.
+constexpr double kBoundSlack = 1e-9;
+
+// Triangles whose bounding-sphere radius is within a factor of 2 of each other share a level.
+struct Level {
+  PackedPoints centres;               // Bounding-sphere centres.
+  // All per-triangle arrays are in the tree's order (StoreInTreeOrder).
+  std::vector<double> radii;          // Bounding-sphere radii, inflated by kBoundSlack.
+  std::vector<double> corners;        // 9 per triangle: a, b, c, packed for locality.
+  std::vector<int> triangles;         // Mesh triangle of every entry.
+  double max_radius = 0.0;            // Largest of `radii`.
+  Eigen::AlignedBox3d centre_box;     // Box of the centres, to skip a level quickly.
+  std::unique_ptr<KdTree> tree;
+};
+
+// Smallest sphere around a triangle: on the longest edge's midpoint for a right or obtuse
+// triangle, at the circumcentre otherwise. The radius is measured afterwards as the largest
+// centre-to-corner distance, so it bounds the triangle whatever rounding did to the centre.
+void BoundingSphere(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                    Eigen::Vector3d* centre, double* radius) {
+  const Eigen::Vector3d p[3] = {a, b, c};
+  int obtuse = -1;
+  for (int k = 0; k < 3; ++k) {
+    if ((p[(k + 1) % 3] - p[k]).dot(p[(k + 2) % 3] - p[k]) <= 0.0) obtuse = k;
+  }
+  if (obtuse >= 0) {
+    *centre = 0.5 * (p[(obtuse + 1) % 3] + p[(obtuse + 2) % 3]);
+  } else {
+    const Eigen::Vector3d ab = b - a, ac = c - a, n = ab.cross(ac);
+    *centre = a + (ac.squaredNorm() * n.cross(ab) + ab.squaredNorm() * ac.cross(n)) /
+                      (2.0 * n.squaredNorm());
+    if (!centre->allFinite()) *centre = (a + b + c) / 3.0;
+  }
+  *radius = std::max({(a - *centre).norm(), (b - *centre).norm(), (c - *centre).norm()});
+}
+
+// nanoflann result set that does the exact search within one level (see the header for why it is
+// exact). nanoflann reports every centre closer than sqrt(worstDist()); each reported triangle is
+// tested exactly, and worstDist() shrinks as the best distance does.
+class ClosestTriangleSearch {
+ public:
+  ClosestTriangleSearch(const Eigen::Vector3d& query, double best_squared)
+      : query_(query), best_squared_(best_squared) {}
+
+  void SetLevel(const Level* level) {
+    level_ = level;
+    UpdateWorst();
+  }
+
+  bool addPoint(double centre_squared_distance, std::uint32_t i) {
+    const double lower_bound = std::sqrt(centre_squared_distance) - level_->radii[i];
+    if (lower_bound > 0.0 && lower_bound * lower_bound >= best_squared_) return true;
+    const double* corner = &level_->corners[9 * static_cast<size_t>(i)];
+    Eigen::Vector3d point, barycentric;
+    const double squared = ClosestPointOnTriangle(
+        query_, Eigen::Map<const Eigen::Vector3d>(corner), Eigen::Map<const Eigen::Vector3d>(corner + 3),
+        Eigen::Map<const Eigen::Vector3d>(corner + 6), &point, &barycentric);
+    if (squared < best_squared_) {
+      best_squared_ = squared;
+      best_triangle_ = level_->triangles[i];
+      best_point_ = point;
+      best_barycentric_ = barycentric;
+      UpdateWorst();
+    }
+    return true;
+  }
+  double worstDist() const { return worst_; }
+  bool full() const { return true; }
+
+  // Whether any triangle of `level` can beat the best so far.
+  bool LevelCanImprove(const Level& level) const {
+    const double reach = std::sqrt(best_squared_) + level.max_radius;
+    return level.centre_box.squaredExteriorDistance(query_) <= reach * reach * (1.0 + kBoundSlack);
+  }
+
+  double best_squared() const { return best_squared_; }
+  int best_triangle() const { return best_triangle_; }
+  const Eigen::Vector3d& best_point() const { return best_point_; }
+  const Eigen::Vector3d& best_barycentric() const { return best_barycentric_; }
+
+ private:
+  void UpdateWorst() {
+    if (!std::isfinite(best_squared_)) {
+      worst_ = std::numeric_limits<double>::infinity();
+      return;
+    }
+    const double reach = (std::sqrt(best_squared_) + level_->max_radius) * (1.0 + kBoundSlack);
+    worst_ = reach * reach;
+  }
+
+  const Eigen::Vector3d query_;
+  const Level* level_ = nullptr;
+  double best_squared_;
+  double worst_ = std::numeric_limits<double>::infinity();
+  int best_triangle_ = -1;
+  Eigen::Vector3d best_point_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d best_barycentric_ = Eigen::Vector3d::Zero();
+};
+
+// Spreads a 10-bit integer so that its bits land on every third bit.
+std::uint32_t SpreadBits(std::uint32_t x) {
+  x &= 0x3ff;
+  x = (x | (x << 16)) & 0x030000ff;
+  x = (x | (x << 8)) & 0x0300f00f;
+  x = (x | (x << 4)) & 0x030c30c3;
+  x = (x | (x << 2)) & 0x09249249;
+  return x;
+}
+
+// Query indices in Morton (Z-curve) order over their bounding box. Consecutive queries then
+// touch the same tree nodes and triangles, which matters because a search is bound by memory
+// latency: in random order a batch runs about twice slower.
+std::vector<int> SpatialOrder(const Points& queries) {
+  const int count = static_cast<int>(queries.rows());
+  if (count == 0) return {};
+  std::vector<std::pair<std::uint32_t, int>> keyed(count);
+  const Eigen::RowVector3d lo = queries.colwise().minCoeff();
+  const Eigen::RowVector3d hi = queries.colwise().maxCoeff();
+  const double extent = (hi - lo).maxCoeff();
+  const double scale = extent > 0.0 && std::isfinite(extent) ? 1023.0 / extent : 0.0;
+  for (int i = 0; i < count; ++i) {
+    std::uint32_t code = 0;
+    for (int d = 0; d < 3; ++d) {
+      const double cell = std::clamp((queries(i, d) - lo(d)) * scale, 0.0, 1023.0);
+      code |= SpreadBits(static_cast<std::uint32_t>(std::isfinite(cell) ? cell : 0.0)) << d;
+    }
+    keyed[i] = {code, i};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<int> order(count);
+  for (int i = 0; i < count; ++i) order[i] = keyed[i].second;
+  return order;
+}
+
+// Runs `work(begin, end)` over [0, count) split into one contiguous chunk per core.
+template <typename Work>
+void ParallelChunks(int count, const Work& work) {
+  // Below this many queries per thread, starting a thread costs more than it saves.
+  constexpr int kMinQueriesPerThread = 256;
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  const int threads = std::clamp(count / kMinQueriesPerThread, 1, cores);
+  if (threads == 1) {
+    work(0, count);
+    return;
+  }
+  std::vector<std::thread> pool;
+  const int chunk = (count + threads - 1) / threads;
+  for (int t = 1; t < threads; ++t) {
+    const int begin = std::min(count, t * chunk), end = std::min(count, begin + chunk);
+    pool.emplace_back([&work, begin, end] { work(begin, end); });
+  }
+  work(0, std::min(count, chunk));
+  for (std::thread& thread : pool) thread.join();
+}
+
+// `values` (`stride` entries per item) reordered so that item p is the old item order[p].
+template <typename T>
+std::vector<T> Permuted(const std::vector<T>& values, const std::vector<std::uint32_t>& order,
+                        int stride) {
+  std::vector<T> permuted;
+  permuted.reserve(values.size());
+  for (std::uint32_t old : order) {
+    permuted.insert(permuted.end(), values.begin() + stride * old, values.begin() + stride * (old + 1));
+  }
+  return permuted;
+}
+
+// Queries are memory-bound: a search touches ~100 tree nodes and points scattered over megabytes.
+// nanoflann's leaves cover ranges of its index array `vAcc`; storing the points in that order
+// (and making vAcc the identity) puts every leaf's points, and the data stored beside them,
+// contiguously in memory. Returns the old index of every point in its new place.
+std::vector<std::uint32_t> StoreInTreeOrder(KdTree* tree, PackedPoints* points) {
+  std::vector<std::uint32_t> order = tree->vAcc;
+  points->xyz = Permuted(points->xyz, order, 3);
+  for (size_t p = 0; p < tree->vAcc.size(); ++p) tree->vAcc[p] = static_cast<std::uint32_t>(p);
+  return order;
+}
+
+}  // namespace
+
+struct SurfaceIndex::Impl {
+  Points positions;
+  Triangles triangles;
+  Points vertex_normals;
+  Points face_normals;
+  std::vector<bool> boundary_vertices;
+  // boundary_edges(f, k): the edge of f opposite corner k has no other triangle.
+  Eigen::Matrix<bool, Eigen::Dynamic, 3, Eigen::RowMajor> boundary_edges;
+  std::vector<Level> levels;  // Ascending radius.
+  PackedPoints vertices;  // In vertex_tree's order.
+  std::unique_ptr<KdTree> vertex_tree;
+  std::vector<std::uint32_t> vertex_from_tree_order;  // Mesh vertex of every tree point.
+
+  void Build();
+  SurfacePoint Finish(const Eigen::Vector3d& query, const ClosestTriangleSearch& search) const;
+};
+
+void SurfaceIndex::Impl::Build() {
+  const int num_triangles = static_cast<int>(triangles.rows());
+  std::vector<Eigen::Vector3d> centres(num_triangles);
+  std::vector<double> radii(num_triangles);
+  for (int f = 0; f < num_triangles; ++f) {
+    BoundingSphere(positions.row(triangles(f, 0)), positions.row(triangles(f, 1)),
+                   positions.row(triangles(f, 2)), &centres[f], &radii[f]);
+    radii[f] *= 1.0 + kBoundSlack;
+  }
+  // Levels by powers of two of the median radius: a big or skinny triangle widens the search
+  // only of its own level, not of the many ordinary triangles.
+  std::vector<double> sorted = radii;
+  std::nth_element(sorted.begin(), sorted.begin() + num_triangles / 2, sorted.end());
+  double unit = sorted[num_triangles / 2];
+  if (!(unit > 0.0)) unit = *std::max_element(radii.begin(), radii.end());
+  std::map<int, std::vector<int>> members;
+  for (int f = 0; f < num_triangles; ++f) {
+    const int level = unit > 0.0 && radii[f] > 2.0 * unit
+                          ? static_cast<int>(std::floor(std::log2(radii[f] / unit)))
+                          : 0;
+    members[level].push_back(f);
+  }
+  // Each tree keeps a reference to its level's centres: no reallocation after this.
+  levels.reserve(members.size());
+  for (const auto& [unused_level, faces] : members) {
+    Level& level = levels.emplace_back();
+    level.centres.xyz.reserve(3 * faces.size());
+    level.corners.reserve(9 * faces.size());
+    for (int f : faces) {
+      level.triangles.push_back(f);
+      level.radii.push_back(radii[f]);
+      level.max_radius = std::max(level.max_radius, radii[f]);
+      level.centre_box.extend(centres[f]);
+      for (int d = 0; d < 3; ++d) level.centres.xyz.push_back(centres[f](d));
+      for (int k = 0; k < 3; ++k) {
+        for (int d = 0; d < 3; ++d) level.corners.push_back(positions(triangles(f, k), d));
+      }
+    }
+    level.tree = std::make_unique<KdTree>(3, level.centres,
+                                          nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
+    const std::vector<std::uint32_t> order = StoreInTreeOrder(level.tree.get(), &level.centres);
+    level.radii = Permuted(level.radii, order, 1);
+    level.corners = Permuted(level.corners, order, 9);
+    level.triangles = Permuted(level.triangles, order, 1);
+  }
+
+  vertices.xyz.assign(positions.data(), positions.data() + positions.size());
+  vertex_tree =
+      std::make_unique<KdTree>(3, vertices, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
+  vertex_from_tree_order = StoreInTreeOrder(vertex_tree.get(), &vertices);
+}
+
+SurfacePoint SurfaceIndex::Impl::Finish(const Eigen::Vector3d& query,
+                                        const ClosestTriangleSearch& search) const {
+  SurfacePoint result;
+  const int f = search.best_triangle();
+  CHECK_GE(f, 0) << "closest point of a non-finite query " << query.transpose();
+  result.triangle = f;
+  result.point = search.best_point();
+  result.barycentric = search.best_barycentric();
+  result.distance = std::sqrt(search.best_squared());
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) {
+    normal += result.barycentric(k) * vertex_normals.row(triangles(f, k)).transpose();
+  }
+  const double length = normal.norm();
+  result.normal = length > 1e-12 ? Eigen::Vector3d(normal / length)
+                                 : Eigen::Vector3d(face_normals.row(f).transpose());
+  for (int k = 0; k < 3 && !result.on_boundary; ++k) {
+    const double weight = result.barycentric(k);
+    result.on_boundary = (weight <= kBoundaryBarycentricTolerance && boundary_edges(f, k)) ||
+                         (weight >= 1.0 - kBoundaryBarycentricTolerance &&
+                          boundary_vertices[triangles(f, k)]);
+  }
+  return result;
+}
+
+SurfaceIndex::SurfaceIndex(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
+  if (mesh.num_triangles() == 0) {
+    ThrowExpected("surface for closest points", "a mesh with at least one triangle",
+                  std::to_string(mesh.num_vertices()) + " vertices and no triangles");
+  }
+  mesh.CheckConsistent();
+  if (!mesh.positions.allFinite()) {
+    ThrowExpected("surface for closest points", "finite vertex positions", "NaN or infinity");
+  }
+  Impl& impl = *impl_;
+  impl.positions = mesh.positions;
+  impl.triangles = mesh.triangles;
+  impl.vertex_normals =
+      mesh.has_normals() ? mesh.normals : VertexNormals(mesh.positions, mesh.triangles);
+  impl.face_normals = FaceNormals(mesh.positions, mesh.triangles);
+  impl.boundary_vertices = BoundaryVertexFlags(mesh.triangles, mesh.num_vertices());
+  impl.boundary_edges = (EdgeFaceCounts(mesh.triangles).array() == 1).matrix();
+  impl.Build();
+}
+
+SurfaceIndex::~SurfaceIndex() = default;
+SurfaceIndex::SurfaceIndex(SurfaceIndex&&) noexcept = default;
+SurfaceIndex& SurfaceIndex::operator=(SurfaceIndex&&) noexcept = default;
+
+SurfacePoint SurfaceIndex::Closest(const Eigen::Vector3d& query) const {
+  ClosestTriangleSearch search(query, std::numeric_limits<double>::infinity());
+  const nanoflann::SearchParams params(0, 0.0f, false);
+  for (const Level& level : impl_->levels) {
+    if (!search.LevelCanImprove(level)) continue;
+    search.SetLevel(&level);
+    level.tree->findNeighbors(search, query.data(), params);
+  }
+  return impl_->Finish(query, search);
+}
+
+std::vector<SurfacePoint> SurfaceIndex::ClosestAll(const Points& queries) const {
+  std::vector<SurfacePoint> results(queries.rows());
+  const std::vector<int> order = SpatialOrder(queries);
+  ParallelChunks(static_cast<int>(queries.rows()), [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) results[order[k]] = Closest(queries.row(order[k]).transpose());
+  });
+  return results;
+}
+
+int SurfaceIndex::NearestVertex(const Eigen::Vector3d& query, double* squared_distance) const {
+  std::uint32_t index = 0;
+  double squared = std::numeric_limits<double>::infinity();
+  nanoflann::KNNResultSet<double, std::uint32_t> result(1);
+  result.init(&index, &squared);
+  impl_->vertex_tree->findNeighbors(result, query.data(), nanoflann::SearchParams(0, 0.0f, false));
+  if (squared_distance != nullptr) *squared_distance = squared;
+  return static_cast<int>(impl_->vertex_from_tree_order[index]);
+}
+
+std::vector<int> SurfaceIndex::NearestVertexAll(const Points& queries) const {
+  std::vector<int> results(queries.rows());
+  const std::vector<int> order = SpatialOrder(queries);
+  ParallelChunks(static_cast<int>(queries.rows()), [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) results[order[k]] = NearestVertex(queries.row(order[k]).transpose());
+  });
+  return results;
+}
+
+const Points& SurfaceIndex::positions() const { return impl_->positions; }
+const Triangles& SurfaceIndex::triangles() const { return impl_->triangles; }
+const Points& SurfaceIndex::vertex_normals() const { return impl_->vertex_normals; }
+const std::vector<bool>& SurfaceIndex::boundary_vertices() const { return impl_->boundary_vertices; }
+
+}  // namespace facefit

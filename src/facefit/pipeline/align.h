@@ -1,0 +1,142 @@
+#pragma once
+// Automatic similarity alignment of a face template onto a range scan: Scaling ICP (method.md
+// section 1) behind a robust global start.
+//
+//   Align(template, scan, options) -> scan_from_template (p_scan = s R p_template + t)
+//
+// 1. Start. init=centroid is the paper's eq. 3 (s0 from mean distances to the centroids, R = I,
+//    centroids matched). init=global (the default) searches instead: starting rotations up to
+//    `init_max_rotation_deg`, starting scales around s0 and starting positions spread over the
+//    scan, each hypothesis scored, the best refined by a short robust SICP and scored again (see
+//    align.cc for the stages). It survives the scalp, neck and shoulders that bias eq. 3 and the
+//    rotations that defeat R = I.
+// 2. SICP iterations: closest points on the scan surface (correspond/pairs.h) for the sampled
+//    template vertices (and, with `symmetric`, from sampled scan vertices to the template), the
+//    rejection rules, then a similarity solve (closed form or Ceres, point-to-point or
+//    point-to-plane, any robust loss of solvers/ceres/loss_registry.h), until the relative change
+//    of the RMS falls below `tolerance`.
+//
+// Units: every length option is relative to the "template size" h = s * r_T, where r_T is the
+// RMS distance of the template's vertices from their centroid (template units) and s the current
+// scale, so h is the template's current size in scan units and no option assumes mm. Results are
+// in the scan's units.
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "facefit/geometry/sim3.h"
+#include "facefit/mesh/mesh.h"
+
+namespace facefit {
+
+enum class SicpInit {
+  kCentroid,  // Eq. 3: centroids, mean-distance scale ratio, R = I.
+  kGlobal,    // Multi-hypothesis search (rotations, scales, positions) with a robust score.
+};
+enum class SicpSolver { kClosedForm, kCeres };
+enum class SicpResidual { kPointToPoint, kPointToPlane };
+
+// Parse/print the names used by flags: "centroid|global", "closed_form|ceres",
+// "point_to_point|point_to_plane". Parsers throw InputError naming `where`.
+SicpInit ParseSicpInit(const std::string& name, const std::string& where);
+SicpSolver ParseSicpSolver(const std::string& name, const std::string& where);
+SicpResidual ParseSicpResidual(const std::string& name, const std::string& where);
+std::string ToString(SicpInit init);
+std::string ToString(SicpSolver solver);
+std::string ToString(SicpResidual residual);
+
+struct SicpOptions {
+  // How the first pose is found. Default kGlobal (kCentroid is the paper's eq. 3).
+  SicpInit init = SicpInit::kGlobal;
+  // kGlobal: the largest rotation (degrees, [0, 180]) of the template's frame relative to the
+  // scan's that the starting rotations cover. Default 30.
+  double init_max_rotation_deg = 30.0;
+  // Estimate the scale. false: rigid ICP with the scale fixed at 1 (the template's units taken
+  // to be the scan's; eq. 3 then uses s0 = 1): the paper's "plain ICP" baseline. Default true.
+  bool estimate_scale = true;
+
+  // Similarity solver of every SICP iteration. Default kClosedForm (weighted Umeyama, or
+  // Gauss-Newton for point-to-plane; robust losses by reweighting).
+  SicpSolver solver = SicpSolver::kClosedForm;
+  // Residual of every pair. Default kPointToPlane.
+  SicpResidual residual = SicpResidual::kPointToPlane;
+  // Robust loss (a name of solvers/ceres/loss_registry.h). Default "cauchy".
+  std::string loss = "cauchy";
+  // Where the loss bends, as a fraction of the template size h (> 0). Default 0.02 (about 1.6 mm
+  // on an 80 mm-radius face).
+  double loss_scale = 0.02;
+  // Most SICP iterations of the final stage, >= 1. Default 50.
+  int max_iterations = 50;
+  // Stop when |rms_k - rms_{k-1}| / rms_{k-1} < tolerance, rms_k being the RMS pair distance
+  // (accepted pairs, scan units) found at iteration k. >= 0. Default 1e-4.
+  double tolerance = 1e-4;
+  // Scale bounds relative to the starting scale s_start (ICPBS): the scale stays in
+  // [min_scale_ratio, max_scale_ratio] * s_start. 0 < min <= 1 <= max. Default 0.5, 2.
+  double min_scale_ratio = 0.5;
+  double max_scale_ratio = 2.0;
+  // Reject this fraction [0, 1) of the accepted pairs, farthest first, every iteration.
+  // Default 0.
+  double trim_fraction = 0.0;
+  // Reject pairs whose normals differ by more than this (degrees, (0, 180]; 180 disables).
+  // Default 60.
+  double reject_normal_angle_deg = 60.0;
+  // Reject pairs whose closest point lies on the scan's boundary (and, for symmetric pairs, on
+  // the template's boundary). Default true.
+  bool reject_boundary = true;
+  // Reject pairs farther than this fraction of the template size h (>= 0; 0 disables).
+  // Default 0.1.
+  double reject_distance = 0.1;
+  // Also pair sampled scan vertices with their closest point on the template (scan-to-template
+  // pairs), which keeps the template from shrinking into part of the face. Default true.
+  bool symmetric = true;
+  // Template vertices used per iteration (and scan vertices for symmetric pairs), drawn once with
+  // `seed`; 0 uses all of them. >= 0. Default 2000.
+  int sample = 2000;
+  // Seed of the vertex samples. Default 1.
+  std::uint64_t seed = 1;
+
+  // Throws InputError naming the field and its valid range when a value is out of range.
+  void Check() const;
+};
+
+// One SICP iteration of the final stage.
+struct SicpIterationReport {
+  double rms = 0.0;           // RMS distance of the accepted pairs at this iteration (scan units).
+  int accepted = 0;           // Accepted pairs (both directions).
+  int pairs = 0;              // Pairs sought (both directions).
+  double scale = 1.0;         // Scale after this iteration's solve.
+  double rotation_step_deg = 0.0;  // Rotation change of this iteration's solve.
+};
+
+struct AlignResult {
+  Sim3 scan_from_template;           // p_scan = scale * R * p_template + t.
+  Sim3 initial_scan_from_template;   // The start the SICP iterations began from.
+  // rms_history[k] = SicpIterationReport::rms of iteration k (the paper's Figure 1).
+  std::vector<double> rms_history;
+  std::vector<SicpIterationReport> history;
+  int iterations = 0;       // SICP iterations of the final stage.
+  bool converged = false;   // Tolerance reached and no warning.
+  std::string warning;      // Empty, or why the result is not to be trusted (scale collapse...).
+  double seconds = 0.0;     // Wall time of Align, including the surface index build.
+  double index_seconds = 0.0;   // Part of `seconds` spent building closest-point indices.
+  double search_seconds = 0.0;  // Part of `seconds` spent finding the start (init=global).
+  // Fraction of template vertices with a scan point within 0.05 h whose normals agree within 60
+  // degrees, at the final pose (the global search's score; 1 = the whole template lies on the
+  // scan).
+  double inlier_fraction = 0.0;
+  double template_radius = 0.0;  // r_T, template units.
+  int hypotheses = 0;            // Starting poses scored by init=global (0 for init=centroid).
+};
+
+// Aligns `template_mesh` (any units) to `scan` (any units). Both need triangles. Throws
+// InputError for invalid options or meshes without triangles; numerical trouble (scale collapse,
+// too few pairs, divergence) is reported in AlignResult::warning with converged = false.
+AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions& options);
+
+// Eq. 3 of the paper: s0 = mean|q - q_bar| / mean|p - p_bar| (1 when !estimate_scale), R = I,
+// t = q_bar - s0 p_bar, over all vertices of `template_mesh` (p) and `scan` (q).
+Sim3 CentroidStart(const Mesh& template_mesh, const Mesh& scan, bool estimate_scale);
+
+}  // namespace facefit

@@ -1,0 +1,287 @@
+#include "facefit/pipeline/fit.h"
+
+#include <glog/logging.h>
+
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+#include "facefit/mesh/normals.h"
+#include "facefit/mesh/topology.h"
+#include "facefit/util/errors.h"
+#include "solvers/ceres/loss_registry.h"
+
+namespace facefit {
+namespace {
+
+class Stopwatch {
+ public:
+  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
+  double Seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
+
+bool IsNonNegativeFinite(double value) { return value >= 0.0 && std::isfinite(value); }
+
+// RMS distance of the points from their centroid.
+double RmsRadius(const Points& points) {
+  const Eigen::RowVector3d centroid = points.colwise().mean();
+  return std::sqrt((points.rowwise() - centroid).rowwise().squaredNorm().mean());
+}
+
+// One iteration's minimisation: from the current d (warm start) to the minimiser for fixed pairs.
+struct IterationOutcome {
+  double shell_energy = 0.0;
+  double fit_energy = 0.0;
+  int solver_iterations = 0;
+};
+
+// kc sum_i w_i rho(|d_i - t_i|^2) (rho(s) = s without a loss).
+double FitEnergy(const Points& d, const Points& targets, const Eigen::VectorXd& weights, double kc,
+                 const ceres::LossFunction* loss) {
+  double energy = 0.0;
+  for (int i = 0; i < weights.size(); ++i) {
+    if (!(weights[i] > 0.0)) continue;
+    const double s = (d.row(i) - targets.row(i)).squaredNorm();
+    double rho[3] = {s, 1.0, 0.0};
+    if (loss != nullptr) loss->Evaluate(s, rho);
+    energy += kc * weights[i] * rho[0];
+  }
+  return energy;
+}
+
+}  // namespace
+
+std::string FitSolverName(FitSolver solver) {
+  return solver == FitSolver::kClosedForm ? "closed_form" : "ceres";
+}
+
+FitSolver ParseFitSolver(const std::string& name, const std::string& where) {
+  if (name == "closed_form") return FitSolver::kClosedForm;
+  if (name == "ceres") return FitSolver::kCeres;
+  ThrowExpected(where, "one of closed_form|ceres", "'" + name + "'");
+}
+
+void ShellFitOptions::Check() const {
+  shell.Check();
+  schedule.Check();
+  ceres.Check();
+  if (!(max_normal_angle_deg > 0.0 && max_normal_angle_deg <= 180.0)) {
+    ThrowExpected("ShellFitOptions::max_normal_angle_deg", "a value in (0, 180] degrees",
+                  std::to_string(max_normal_angle_deg));
+  }
+  if (!IsNonNegativeFinite(max_distance)) {
+    ThrowExpected("ShellFitOptions::max_distance", ">= 0 (a fraction of the template size; 0 "
+                  "disables)", std::to_string(max_distance));
+  }
+  if (!IsNonNegativeFinite(max_distance_median_multiple)) {
+    ThrowExpected("ShellFitOptions::max_distance_median_multiple", ">= 0 (0 disables)",
+                  std::to_string(max_distance_median_multiple));
+  }
+  if (!IsLossName(loss)) {
+    std::string valid;
+    for (const std::string& name : LossNames()) valid += (valid.empty() ? "" : "|") + name;
+    ThrowExpected("ShellFitOptions::loss", "one of " + valid, "'" + loss + "'");
+  }
+  if (!(loss_scale > 0.0 && std::isfinite(loss_scale))) {
+    ThrowExpected("ShellFitOptions::loss_scale", "a positive fraction of the template size",
+                  std::to_string(loss_scale));
+  }
+  if (irls_iterations < 1) {
+    ThrowExpected("ShellFitOptions::irls_iterations", "an integer >= 1",
+                  std::to_string(irls_iterations));
+  }
+  if (!IsNonNegativeFinite(irls_tolerance)) {
+    ThrowExpected("ShellFitOptions::irls_tolerance", ">= 0", std::to_string(irls_tolerance));
+  }
+  if (initial_positions.rows() > 0 && !initial_positions.allFinite()) {
+    ThrowExpected("ShellFitOptions::initial_positions", "finite positions", "NaN or infinity");
+  }
+}
+
+FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template,
+                       const ShellFitOptions& options)
+    : template_(template_mesh), options_(options) {
+  const Stopwatch stopwatch;
+  options_.Check();
+  if (template_.num_triangles() == 0) ThrowExpected("template", "a triangle mesh", "no triangles");
+  template_.CheckConsistent();
+  aligned_ = template_;
+  aligned_.positions = scan_from_template.Apply(template_.positions);
+  if (aligned_.has_normals()) aligned_.normals = scan_from_template.Rotate(template_.normals);
+  template_size_ = RmsRadius(aligned_.positions);
+  template_boundary_ = BoundaryVertexFlags(template_.triangles, template_.num_vertices());
+  system_ = std::make_shared<ShellSystem>(
+      ComputeShellOperators(aligned_.positions, aligned_.triangles, options_.operators),
+      options_.shell);
+  setup_seconds_ = stopwatch.Seconds();
+}
+
+FitResult FitSession::Fit(const Mesh& scan, const Points* initial_positions) {
+  const Stopwatch stopwatch;
+  if (scan.num_triangles() == 0) ThrowExpected("scan", "a triangle mesh", "no triangles");
+  const SurfaceIndex index(scan);
+  const double index_seconds = stopwatch.Seconds();
+  FitResult result = Fit(index, initial_positions);
+  result.setup_seconds += index_seconds;
+  result.seconds += index_seconds;
+  return result;
+}
+
+FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positions) {
+  const Stopwatch stopwatch;
+  const int n = aligned_.num_vertices();
+  const Points& rest = aligned_.positions;
+  const double h = template_size_;
+  const bool closed_form = options_.solver == FitSolver::kClosedForm;
+
+  Points d = Points::Zero(n, 3);
+  const Points* start = initial_positions != nullptr ? initial_positions
+                        : options_.initial_positions.rows() > 0 ? &options_.initial_positions
+                                                                : nullptr;
+  if (start != nullptr) {
+    if (start->rows() != n || !start->allFinite()) {
+      ThrowExpected("initial positions", std::to_string(n) + " finite rows (the template's)",
+                    std::to_string(start->rows()) + " rows");
+    }
+    d = *start - rest;
+  }
+
+  PairOptions pair_options;
+  pair_options.max_normal_angle_deg = options_.max_normal_angle_deg;
+  pair_options.reject_scan_boundary = options_.reject_scan_boundary;
+  pair_options.reject_template_boundary = options_.reject_template_boundary;
+  pair_options.max_distance = options_.max_distance * h;
+  pair_options.max_distance_median_multiple = options_.max_distance_median_multiple;
+  const std::unique_ptr<ceres::LossFunction> loss =
+      CreateLoss(options_.loss, options_.loss_scale * h, "fit loss");
+
+  FitResult result;
+  result.template_size = h;
+  result.setup_seconds = setup_seconds_;
+  result.energy_name = ShellEnergyName(options_.shell.energy);
+  result.solver = closed_form ? "closed_form (" +
+                                    ShellLinearSolverName(options_.shell.linear_solver) + ")"
+                              : "ceres (" + CeresName(options_.ceres.linear_solver) + ", " +
+                                    CeresName(options_.ceres.trust_region) + ")";
+  result.shell_system = system_;
+
+  auto find_pairs = [&]() {
+    const Stopwatch pair_stopwatch;
+    const Points positions = rest + d;
+    Pairs pairs = FindPairs(positions, VertexNormals(positions, aligned_.triangles),
+                            template_boundary_, scan, pair_options);
+    result.pair_seconds += pair_stopwatch.Seconds();
+    return pairs;
+  };
+
+  Pairs pairs = find_pairs();
+  result.initial_distance = pairs.distance;
+  result.initial_rms = pairs.AcceptedRms();
+  result.initial_accepted_fraction = static_cast<double>(pairs.NumAccepted()) / n;
+  const ShellOperators& ops = system_->operators();
+  for (const StageCoefficients& coefficients : AnnealingSchedule(options_.schedule)) {
+    const Stopwatch stage_stopwatch;
+    StageReport report;
+    report.stage = static_cast<int>(result.stages.size());
+    report.ks = coefficients.ks;
+    report.kb = coefficients.kb;
+    report.kc = coefficients.kc;
+    report.iterations = coefficients.iterations;
+    Eigen::SparseMatrix<double, Eigen::RowMajor> paper_operator;
+    if (!closed_form && options_.shell.energy == ShellEnergy::kPaper) {
+      paper_operator = system_->PaperOperator(coefficients.ks, coefficients.kb);
+    }
+    for (int iteration = 0; iteration < coefficients.iterations; ++iteration) {
+      const Points targets = pairs.target - rest;
+      const Eigen::VectorXd& weights = pairs.weight;
+      const Stopwatch solve_stopwatch;
+      if (closed_form) {
+        const Eigen::MatrixXd target_matrix = targets;
+        Eigen::VectorXd solve_weights = weights;
+        const int reweightings = loss == nullptr ? 1 : options_.irls_iterations;
+        int solves = 0;
+        for (int k = 0; k < reweightings; ++k) {
+          if (loss != nullptr) {
+            for (int i = 0; i < n; ++i) {
+              if (weights[i] > 0.0) {
+                solve_weights[i] =
+                    weights[i] * LossWeight(loss.get(), (d.row(i) - targets.row(i)).squaredNorm());
+              }
+            }
+          }
+          system_->Factorize(coefficients.ks, coefficients.kb, coefficients.kc, solve_weights);
+          const Eigen::MatrixXd guess = d;
+          const Points next = system_->Solve(target_matrix, &guess);
+          const double change = (next - d).rowwise().norm().maxCoeff();
+          d = next;
+          ++solves;
+          if (change <= options_.irls_tolerance * h) break;
+        }
+        report.solver_iterations += solves;
+        report.shell_energy = system_->ShellEnergyAt(d, coefficients.ks, coefficients.kb);
+      } else {
+        ShellProblem problem(&d);
+        if (options_.shell.energy == ShellEnergy::kPaper) {
+          problem.AddPaperShell(paper_operator);
+        } else {
+          problem.AddStretch(rest, aligned_.triangles, coefficients.ks);
+          problem.AddBend(ops.cotangent, ops.mass, coefficients.kb);
+        }
+        problem.AddFit(targets, weights, coefficients.kc, loss.get());
+        const ceres::Solver::Summary summary = problem.Solve(options_.ceres);
+        VLOG(1) << "stage " << report.stage << " iteration " << iteration << ":\n"
+                << summary.FullReport();
+        if (!summary.IsSolutionUsable()) {
+          throw std::runtime_error("Ceres found no usable shell solution: " +
+                                   summary.BriefReport());
+        }
+        result.ceres_report = summary.FullReport();
+        report.solver_iterations += static_cast<int>(summary.iterations.size());
+        const Eigen::MatrixXd dm = d;
+        report.shell_energy = system_->ShellEnergyAt(dm, coefficients.ks, coefficients.kb);
+      }
+      report.fit_energy = FitEnergy(d, targets, weights, coefficients.kc, loss.get());
+      report.energy = report.shell_energy + report.fit_energy;
+      result.solve_seconds += solve_stopwatch.Seconds();
+      pairs = find_pairs();
+      ++result.iterations;
+    }
+    report.rms = pairs.AcceptedRms();
+    report.accepted_fraction = static_cast<double>(pairs.NumAccepted()) / n;
+    if (options_.keep_stage_positions) {
+      report.positions = rest + d;
+      report.distance = pairs.distance;
+    }
+    report.seconds = stage_stopwatch.Seconds();
+    VLOG(1) << "stage " << report.stage << ": ks " << report.ks << " kb " << report.kb << " rms "
+            << report.rms << " accepted " << report.accepted_fraction << " energy "
+            << report.energy << " (" << report.seconds << " s)";
+    result.stages.push_back(std::move(report));
+  }
+
+  result.distance = pairs.distance;
+  result.status = pairs.status;
+  result.rms = pairs.AcceptedRms();
+  result.accepted_fraction = static_cast<double>(pairs.NumAccepted()) / n;
+  result.energy = result.stages.empty() ? 0.0 : result.stages.back().energy;
+  result.fitted = template_;
+  result.fitted.positions = rest + d;
+  if (template_.has_normals()) {
+    result.fitted.normals = VertexNormals(result.fitted.positions, result.fitted.triangles);
+  }
+  result.seconds = stopwatch.Seconds() + setup_seconds_;
+  return result;
+}
+
+FitResult Fit(const Mesh& template_mesh, const Mesh& scan, const Sim3& scan_from_template,
+              const ShellFitOptions& options) {
+  FitSession session(template_mesh, scan_from_template, options);
+  return session.Fit(scan);
+}
+
+}  // namespace facefit

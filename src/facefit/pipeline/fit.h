@@ -1,0 +1,186 @@
+#pragma once
+// Thin-shell template fitting (paper section 3.2, method.md sections 2, 6, 7): deform the aligned
+// template onto the scan so that every template vertex lands on its anatomical place, holes
+// filled and noise smoothed.
+//
+//   Fit(template, scan, scan_from_template, options) -> FitResult { fitted mesh, stage reports }
+//
+// 1. The template is moved into the scan's frame by scan_from_template (from Align); the shell
+//    operators are computed there, once (solvers/closed_form/shell_system.h, normalised unit).
+// 2. For every stage of the annealing schedule (schedule.h) and every iteration of the stage:
+//    closest points on the scan surface from the current positions p + d, rejected when the
+//    normals differ by more than max_normal_angle_deg, when the closest point lies on the scan's
+//    boundary, when farther than the distance limits, or (optionally) at template boundary
+//    vertices (correspond/pairs.h); then one minimisation of the shell energy (paper eq. 5 or the
+//    variational form) over d, by the closed form (one sparse factorisation, three right-hand
+//    sides; robust losses by iteratively reweighted least squares) or by Ceres.
+// 3. Rejected vertices get no data term, so the regions the scan does not cover follow the
+//    shell's smooth extension of what it does cover (method.md section 7).
+//
+// Units: positions in and out are in the scan's frame and units; every length option is a
+// fraction of the template size h = RMS distance of the aligned template's vertices from their
+// centroid (scan units), as in align.h, so no option assumes millimetres.
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "facefit/correspond/pairs.h"
+#include "facefit/geometry/closest_point.h"
+#include "facefit/geometry/sim3.h"
+#include "facefit/mesh/mesh.h"
+#include "facefit/pipeline/schedule.h"
+#include "solvers/ceres/shell_problem.h"
+#include "solvers/closed_form/shell_system.h"
+
+namespace facefit {
+
+enum class FitSolver {
+  kClosedForm,  // ShellSystem: sparse factorisation; robust losses by IRLS.
+  kCeres,       // ShellProblem: Ceres trust region; robust losses natively.
+};
+// "closed_form" / "ceres"; the parser throws InputError naming `where`.
+std::string FitSolverName(FitSolver solver);
+FitSolver ParseFitSolver(const std::string& name, const std::string& where);
+
+struct ShellFitOptions {
+  // Energy, closed-form backend and CG settings (shell_system.h). Defaults: paper energy (eq. 5),
+  // CHOLMOD supernodal.
+  ShellSystemOptions shell;
+  // Operator normalisation and mass (shell_system.h). Default: local edge-length normalisation.
+  ShellOperatorOptions operators;
+  // Annealing schedule (schedule.h). Default: ks 50 -> 1, kb 20 -> 1, kc 2.
+  ScheduleOptions schedule;
+  // Who minimises each iteration's energy. Default kClosedForm.
+  FitSolver solver = FitSolver::kClosedForm;
+  // Ceres settings for solver == kCeres. Defaults as in shell_problem.h.
+  CeresShellOptions ceres;
+
+  // Correspondence rejection (correspond/pairs.h). Reject when the angle between the template's
+  // and the scan's normals is more than this (degrees, (0, 180]; 180 disables). Default 60.
+  double max_normal_angle_deg = 60.0;
+  // Reject pairs whose closest point lies on the scan's boundary (holes, outline). Default true.
+  bool reject_scan_boundary = true;
+  // Reject every template boundary vertex (outline, eye and mouth openings). Default false.
+  bool reject_template_boundary = false;
+  // Reject pairs farther than this fraction of the template size h (>= 0; 0 disables).
+  // Default 0.1 (8 mm on an 80 mm face), the align default.
+  double max_distance = 0.1;
+  // Reject pairs farther than this multiple of the median accepted distance (>= 0; 0 disables).
+  // Default 0.
+  double max_distance_median_multiple = 0.0;
+
+  // Robust loss on the fit residuals |d_i - (c_i - p_i)|, a name of
+  // solvers/ceres/loss_registry.h. Default "none" (the paper: w_i in {0, 1}).
+  std::string loss = "none";
+  // Where the loss bends, as a fraction of the template size h (> 0). Default 0.01.
+  double loss_scale = 0.01;
+  // Closed form with a robust loss: reweighted solves per fit iteration, >= 1. Default 3 (the
+  // correspondences change every iteration anyway; the twin tests use many more).
+  int irls_iterations = 3;
+  // ... stopping early when the largest displacement change of a reweighted solve is below this
+  // fraction of h (>= 0). Default 1e-6.
+  double irls_tolerance = 1e-6;
+
+  // Warm start (tracking, a refit): positions (#V by 3, scan frame and units) the first
+  // correspondences are searched from; empty starts from the aligned template. The shell's rest
+  // shape stays the aligned template. Default empty.
+  Points initial_positions;
+  // Keep every stage's positions and distances in the result (for --save_stages). Default false.
+  bool keep_stage_positions = false;
+
+  // Throws InputError naming the field when a value is out of range.
+  void Check() const;
+};
+
+struct StageReport {
+  int stage = 0;  // 0-based.
+  double ks = 0.0, kb = 0.0, kc = 0.0;
+  int iterations = 0;
+  // After the stage's last solve, fresh closest points from the new positions: RMS distance of
+  // the accepted ones (scan units) and the fraction of template vertices accepted.
+  double rms = 0.0;
+  double accepted_fraction = 0.0;
+  // Energy minimised by the stage's last solve (scan units squared): shell + fit, the fit part
+  // with the robust loss when there is one.
+  double energy = 0.0;
+  double shell_energy = 0.0;
+  double fit_energy = 0.0;
+  double seconds = 0.0;        // Wall time of the stage.
+  int solver_iterations = 0;   // Reweighted solves (closed form) or Ceres iterations.
+  // Only with keep_stage_positions: positions (#V by 3, scan frame) and distance to the scan
+  // surface of every vertex (#V, scan units).
+  Points positions;
+  Eigen::VectorXd distance;
+};
+
+struct FitResult {
+  // Template topology and vertex order, template UVs and texture kept, positions in the scan's
+  // frame and units (normals recomputed when the template had them).
+  Mesh fitted;
+  std::vector<StageReport> stages;
+  // Final closest points from the fitted positions: per-vertex distance (#V, scan units; for
+  // colour maps) and status (#V; accepted or why rejected).
+  Eigen::VectorXd distance;
+  std::vector<PairStatus> status;
+  // The same for the starting positions, before any solve (the first correspondences).
+  Eigen::VectorXd initial_distance;
+  double initial_rms = 0.0;
+  double initial_accepted_fraction = 0.0;
+  double rms = 0.0;                // RMS distance of the accepted final pairs (scan units).
+  double accepted_fraction = 0.0;  // Accepted final pairs / #V.
+  double energy = 0.0;             // Energy of the last solve (scan units squared).
+  int iterations = 0;              // Fit iterations over all stages.
+  double template_size = 0.0;      // h (scan units).
+  // Wall times (seconds): the whole Fit including the session's one-time setup; the part spent on
+  // setup (operators, the scan's closest-point index), on correspondences, and in the solver.
+  double seconds = 0.0;
+  double setup_seconds = 0.0;
+  double pair_seconds = 0.0;
+  double solve_seconds = 0.0;
+  std::string solver;  // "closed_form (cholmod)", "ceres (sparse_normal_cholesky, ...)".
+  std::string energy_name;  // "paper" or "variational".
+  std::string ceres_report;  // Ceres' FullReport() of the last solve (solver == kCeres).
+  // The shell system on the aligned template; with the closed form it is factorised with the
+  // last stage's coefficients and weights, ready for texture reconstruction (eq. 6: the same
+  // matrix, new right-hand sides). With Ceres it holds the operators; call Factorize() first.
+  std::shared_ptr<ShellSystem> shell_system;
+};
+
+// Built once per template pose: operators, shell system (pattern and symbolic analysis reused by
+// every Fit). Fit several scans with it (tracking) or reuse its system (texture reconstruction).
+class FitSession {
+ public:
+  // template_mesh: any units; scan_from_template maps it into the scan's frame. Throws
+  // InputError for invalid options or a template without triangles or with area-less vertices.
+  FitSession(const Mesh& template_mesh, const Sim3& scan_from_template,
+             const ShellFitOptions& options);
+
+  // Fits the template to `scan` (needs triangles). initial_positions (#V by 3, scan frame; may be
+  // null) overrides options.initial_positions. Throws InputError when a part of the template
+  // keeps no accepted pair (no scan near it).
+  FitResult Fit(const Mesh& scan, const Points* initial_positions = nullptr);
+  // The same with a prebuilt closest-point index of the scan.
+  FitResult Fit(const SurfaceIndex& scan_index, const Points* initial_positions = nullptr);
+
+  // The template in the scan's frame (the rest shape).
+  const Mesh& aligned_template() const { return aligned_; }
+  const std::shared_ptr<ShellSystem>& shell_system() const { return system_; }
+  const ShellFitOptions& options() const { return options_; }
+
+ private:
+  Mesh template_;
+  Mesh aligned_;
+  ShellFitOptions options_;
+  std::vector<bool> template_boundary_;
+  double template_size_ = 0.0;
+  double setup_seconds_ = 0.0;
+  std::shared_ptr<ShellSystem> system_;
+};
+
+// FitSession(template_mesh, scan_from_template, options).Fit(scan).
+FitResult Fit(const Mesh& template_mesh, const Mesh& scan, const Sim3& scan_from_template,
+              const ShellFitOptions& options);
+
+}  // namespace facefit

@@ -1,0 +1,49 @@
+#pragma once
+// The annealing schedule of the shell fit (paper section 3.2): start stiff (ks = 50, kb = 20,
+// kc = 2), so the first, poor closest-point correspondences cannot tear the template, then lower
+// ks and kb geometrically toward their final values, re-finding correspondences at every
+// iteration. Stage k of n uses
+//
+//   ks_k = ks_start (ks_end / ks_start)^(k / (n - 1)),  likewise kb;  kc fixed,
+//
+// so the first stage has the start values and the last the end values; a single stage (n = 1)
+// uses the end values (a plain one-shot fit at the final stiffness).
+// The coefficients are dimensionless: see solvers/closed_form/shell_system.h for the unit.
+
+#include <vector>
+
+namespace facefit {
+
+struct ScheduleOptions {
+  // Stretch coefficient of the first and the last stage; 0 < ks_end <= ks_start. Defaults 50
+  // and 1 (the paper).
+  double ks_start = 50.0;
+  double ks_end = 1.0;
+  // Bend coefficient of the first and the last stage; 0 < kb_end <= kb_start, or both 0 (no
+  // bending). Defaults 20 and 1 (the paper).
+  double kb_start = 20.0;
+  double kb_end = 1.0;
+  // Fit coefficient of every stage, > 0. Default 2 (the paper).
+  double kc = 2.0;
+  // Number of stages, in [1, 1000]. Default 6 (see configs/*.flags for the measurements).
+  int stages = 6;
+  // Fit iterations (correspondences re-found, then one shell solve) per stage, in [1, 1000].
+  // Default 2.
+  int iterations_per_stage = 2;
+
+  // Throws InputError naming the field when a value is out of range or contradicts another
+  // (ks_end > ks_start, ...).
+  void Check() const;
+};
+
+struct StageCoefficients {
+  double ks = 0.0;
+  double kb = 0.0;
+  double kc = 0.0;
+  int iterations = 0;
+};
+
+// One entry per stage, in order. Calls options.Check().
+std::vector<StageCoefficients> AnnealingSchedule(const ScheduleOptions& options);
+
+}  // namespace facefit

@@ -1,0 +1,233 @@
+#include "solvers/closed_form/shell_system.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <random>
+
+#include "facefit/util/errors.h"
+#include "tests/support/test_data.h"
+
+namespace facefit {
+namespace {
+
+// A bumpy open grid: irregular enough to have obtuse angles and varying areas.
+Mesh BumpyGrid(int n, double size) {
+  Mesh grid = testing::MakeGrid(n, n, size, size);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> jitter(-0.15, 0.15);
+  const double cell = size / n;
+  for (int i = 0; i < grid.num_vertices(); ++i) {
+    const double x = grid.positions(i, 0), y = grid.positions(i, 1);
+    grid.positions(i, 0) += cell * jitter(rng);
+    grid.positions(i, 1) += cell * jitter(rng);
+    grid.positions(i, 2) = 0.2 * size * std::sin(3.0 * x / size) * std::cos(2.0 * y / size);
+  }
+  return grid;
+}
+
+Eigen::MatrixXd SmoothTargets(const Points& positions, double amplitude) {
+  Eigen::MatrixXd targets(positions.rows(), 3);
+  const double size = (positions.colwise().maxCoeff() - positions.colwise().minCoeff()).norm();
+  for (int i = 0; i < positions.rows(); ++i) {
+    const Eigen::Vector3d p = positions.row(i).transpose() / size;
+    targets.row(i) << std::sin(4 * p.x()), std::cos(3 * p.y()) * p.x(), p.x() * p.y();
+  }
+  return amplitude * targets;
+}
+
+Eigen::VectorXd SomeWeights(int n, double accepted_fraction, int seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  Eigen::VectorXd weights(n);
+  for (int i = 0; i < n; ++i) weights[i] = uniform(rng) < accepted_fraction ? 1.0 : 0.0;
+  weights[0] = 1.0;
+  return weights;
+}
+
+// The gradient of E at d: (K d - kc W t), computed from the operators rather than from K.
+Eigen::MatrixXd EnergyGradient(const ShellOperators& ops, ShellEnergy energy, double ks, double kb,
+                               double kc, const Eigen::VectorXd& w, const Eigen::MatrixXd& d,
+                               const Eigen::MatrixXd& t) {
+  const Eigen::SparseMatrix<double>& L = ops.laplacian;
+  Eigen::MatrixXd shell;
+  if (energy == ShellEnergy::kPaper) {
+    const Eigen::MatrixXd Ad = -ks * (L * d) + kb * (L * (L * d));
+    const Eigen::SparseMatrix<double> Lt = L.transpose();
+    shell = -ks * (Lt * Ad) + kb * (Lt * (Lt * Ad));
+  } else {
+    const Eigen::MatrixXd Cd = ops.cotangent * d;
+    shell = -ks * Cd + kb * (ops.cotangent * (ops.mass.cwiseInverse().asDiagonal() * Cd));
+  }
+  return shell + kc * w.asDiagonal() * (d - t);
+}
+
+class ShellSystemTest : public ::testing::TestWithParam<ShellEnergy> {};
+
+TEST_P(ShellSystemTest, EveryBackendReachesTheMinimiser) {
+  const Mesh mesh = BumpyGrid(14, 30.0);
+  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 3.0);
+  const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 1);
+  Eigen::MatrixXd reference;
+  for (ShellLinearSolver solver : {ShellLinearSolver::kCholmodSupernodal,
+                                   ShellLinearSolver::kSimplicialLdlt,
+                                   ShellLinearSolver::kConjugateGradient}) {
+    ShellSystemOptions options;
+    options.energy = GetParam();
+    options.linear_solver = solver;
+    ShellSystem system(ops, options);
+    system.Factorize(50.0, 20.0, 2.0, w);
+    const Eigen::MatrixXd d = system.Solve(t);
+    const Eigen::MatrixXd g = EnergyGradient(ops, GetParam(), 50.0, 20.0, 2.0, w, d, t);
+    // First-order optimality relative to the size of the forces kc W t: the factorisations are
+    // backward stable on this well-conditioned system (~1e-12); CG stops at 1e-10 relative.
+    constexpr double kOptimality = 1e-8;
+    EXPECT_LT(g.norm(), kOptimality * (2.0 * w.asDiagonal() * t).norm())
+        << ShellLinearSolverName(solver);
+    if (reference.size() == 0) {
+      reference = d;
+    } else {
+      constexpr double kAgreement = 1e-7;  // CG's 1e-10 residual through condition ~1e3.
+      EXPECT_LT((d - reference).norm(), kAgreement * reference.norm())
+          << ShellLinearSolverName(solver);
+    }
+    // E at the minimiser is below E at any perturbation of it.
+    const ShellSystem::EnergyTerms e = system.Energy(d, t);
+    Eigen::MatrixXd perturbed = d;
+    perturbed(7, 1) += 1e-3;
+    EXPECT_LT(e.total(), system.Energy(perturbed, t).total());
+  }
+}
+
+TEST_P(ShellSystemTest, RefactorisingWithNewCoefficientsEqualsAFreshSystem) {
+  const Mesh mesh = BumpyGrid(10, 5.0);
+  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.5);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  ShellSystem reused(ops, options);
+  reused.Factorize(50.0, 20.0, 2.0, SomeWeights(mesh.num_vertices(), 0.9, 2));
+  const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.5, 3);
+  reused.Factorize(3.0, 1.5, 2.0, w);
+  ShellSystem fresh(ops, options);
+  fresh.Factorize(3.0, 1.5, 2.0, w);
+  constexpr double kRounding = 1e-12;  // Same matrix, same pattern: only summation order differs.
+  EXPECT_LT((reused.Solve(t) - fresh.Solve(t)).norm(), kRounding * fresh.Solve(t).norm());
+}
+
+TEST_P(ShellSystemTest, AConstantTargetIsReachedExactly) {
+  // Translations cost no shell energy, so matching every vertex to the same offset is exact.
+  const Mesh sphere = testing::MakeSphere(10, 16, 2.0);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  ShellSystem system(ComputeShellOperators(sphere.positions, sphere.triangles), options);
+  system.Factorize(50.0, 20.0, 2.0, SomeWeights(sphere.num_vertices(), 0.3, 4));
+  Eigen::MatrixXd t(sphere.num_vertices(), 3);
+  t.rowwise() = Eigen::RowVector3d(0.3, -1.0, 2.0);
+  const Eigen::MatrixXd d = system.Solve(t);
+  constexpr double kRounding = 1e-9;
+  EXPECT_LT((d - t).cwiseAbs().maxCoeff(), kRounding);
+  EXPECT_LT(system.Energy(d, t).total(), kRounding);
+}
+
+TEST_P(ShellSystemTest, SolutionScalesWithTheMeshAndTargets) {
+  // The normalised unit makes ks, kb, kc mean the same at any scale: scaling the rest mesh and
+  // the targets by s scales the displacements by s.
+  const Mesh mesh = BumpyGrid(10, 1.0);
+  const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.6, 5);
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.2);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  ShellSystem unit(ComputeShellOperators(mesh.positions, mesh.triangles), options);
+  unit.Factorize(10.0, 5.0, 2.0, w);
+  const Eigen::MatrixXd d = unit.Solve(t);
+  for (double s : {1e-3, 1e3}) {
+    ShellSystem scaled(ComputeShellOperators(mesh.positions * s, mesh.triangles), options);
+    scaled.Factorize(10.0, 5.0, 2.0, w);
+    constexpr double kRounding = 1e-10;
+    EXPECT_LT((scaled.Solve(s * t) - s * d).norm(), kRounding * s * d.norm()) << "scale " << s;
+  }
+}
+
+TEST_P(ShellSystemTest, SolvesAnyNumberOfColumnsWithOneFactorisation) {
+  // Texture reconstruction (eq. 6) reuses the matrix with 2 columns (u, v).
+  const Mesh mesh = BumpyGrid(8, 2.0);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  ShellSystem system(ComputeShellOperators(mesh.positions, mesh.triangles), options);
+  system.Factorize(5.0, 2.0, 2.0, SomeWeights(mesh.num_vertices(), 0.8, 6));
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 1.0);
+  const Eigen::MatrixXd all = system.Solve(t);
+  const Eigen::MatrixXd uv = system.Solve(t.leftCols(2));
+  ASSERT_EQ(uv.cols(), 2);
+  EXPECT_LT((uv - all.leftCols(2)).norm(), 1e-12 * all.norm());
+}
+
+INSTANTIATE_TEST_SUITE_P(Energies, ShellSystemTest,
+                         ::testing::Values(ShellEnergy::kPaper, ShellEnergy::kVariational),
+                         [](const auto& info) { return ShellEnergyName(info.param); });
+
+TEST(ShellOperators, LaplacianAnnihilatesConstants) {
+  const Mesh mesh = BumpyGrid(9, 3.0);
+  for (ShellNormalization normalization :
+       {ShellNormalization::kLocalEdgeLength, ShellNormalization::kMeanEdgeLength}) {
+    ShellOperatorOptions options;
+    options.normalization = normalization;
+    const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles, options);
+    const Eigen::VectorXd ones = Eigen::VectorXd::Ones(mesh.num_vertices());
+    EXPECT_LT((ops.laplacian * ones).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_GT(ops.mass.minCoeff(), 0.0);
+  }
+}
+
+TEST(ShellOperators, LocalMassIsTheVoronoiAreaOfARegularUnitVertex) {
+  // Interior vertices of a square grid with unit cells: Voronoi area 1 = -C_ii / 4.
+  const Mesh grid = testing::MakeGrid(6, 6, 6.0, 6.0);
+  const ShellOperators ops = ComputeShellOperators(grid.positions, grid.triangles);
+  const int interior = 3 * 7 + 3;  // Vertex (3, 3) of the 7 x 7 lattice.
+  EXPECT_NEAR(ops.mass[interior], 1.0, 1e-12);
+  // The local mass is in units of the local edge length: the same at any scale.
+  const ShellOperators scaled = ComputeShellOperators(grid.positions * 1e-3, grid.triangles);
+  EXPECT_NEAR(scaled.mass[interior], 1.0, 1e-12);
+}
+
+TEST(ShellOperators, UnreferencedVertexIsAnInputError) {
+  Mesh grid = testing::MakeGrid(3, 3, 1.0, 1.0);
+  grid.positions.conservativeResize(grid.num_vertices() + 1, 3);
+  grid.positions.bottomRows(1) << 5.0, 5.0, 5.0;
+  EXPECT_THROW(ComputeShellOperators(grid.positions, grid.triangles), InputError);
+}
+
+TEST(ShellSystem, PartWithoutAcceptedPairsIsAnInputError) {
+  // Two separate grids; weights only on the first: the second is free to translate, K singular.
+  const Mesh a = testing::MakeGrid(3, 3, 1.0, 1.0);
+  Mesh both = a;
+  const int n = a.num_vertices();
+  both.positions.conservativeResize(2 * n, 3);
+  both.positions.bottomRows(n) = a.positions.rowwise() + Eigen::RowVector3d(5, 0, 0);
+  both.triangles.conservativeResize(2 * a.num_triangles(), 3);
+  both.triangles.bottomRows(a.num_triangles()) = a.triangles.array() + n;
+  ShellSystem system(ComputeShellOperators(both.positions, both.triangles), ShellSystemOptions());
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(2 * n);
+  w.head(n).setOnes();
+  EXPECT_THROW(system.Factorize(1.0, 1.0, 2.0, w), InputError);
+  w[n + 2] = 1.0;
+  EXPECT_NO_THROW(system.Factorize(1.0, 1.0, 2.0, w));
+}
+
+TEST(ShellSystem, ContradictoryCoefficientsAreInputErrors) {
+  const Mesh grid = testing::MakeGrid(3, 3, 1.0, 1.0);
+  ShellSystem system(ComputeShellOperators(grid.positions, grid.triangles), ShellSystemOptions());
+  const Eigen::VectorXd w = Eigen::VectorXd::Ones(grid.num_vertices());
+  EXPECT_THROW(system.Factorize(0.0, 0.0, 2.0, w), InputError);
+  EXPECT_THROW(system.Factorize(-1.0, 1.0, 2.0, w), InputError);
+  EXPECT_THROW(system.Factorize(1.0, 1.0, 0.0, w), InputError);
+  ShellSystemOptions bad;
+  bad.cg_tolerance = 0.0;
+  EXPECT_THROW(bad.Check(), InputError);
+}
+
+}  // namespace
+}  // namespace facefit
