@@ -87,6 +87,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Side (texels) of the template's texture image.
+constexpr int kTemplateTextureSize = 512;
+
 void RequireNoPositional(const std::string& command, const std::vector<std::string>& positional) {
   if (!positional.empty()) ThrowExpected("facefit " + command, "no positional arguments", positional[0]);
 }
@@ -191,7 +194,7 @@ int RunSynthTemplate(const std::vector<std::string>& positional) {
                         [&skin](const Eigen::Vector2d& uv) {
                           return SkinColor(FaceModel::SurfaceCoordinatesOfUv(uv), skin);
                         },
-                        1024));
+                        kTemplateTextureSize));
   mesh.texture_path = texture;
   WriteMesh(FLAGS_out_mesh, mesh);
   const std::string landmarks = stem + ".landmarks.txt";
@@ -355,7 +358,7 @@ int RunBenchScan(const std::vector<std::string>& positional) {
   std::printf("%-44s %14d\n", "pixels hitting the face", face_hits);
   std::printf("%-44s %14.4f\n", "exact cast, face only (s, median)", cast_seconds);
   std::printf("%-44s %14.4f\n", "full case: scene + scan + mesh (s, median)", case_seconds);
-  std::printf("%-44s %14d\n", "full case scene triangles (face + head)",
+  std::printf("%-44s %14d\n", "full case scan triangles",
               scan_case.parameters["counts"]["scan_triangles"].get<int>());
   std::printf("%-44s %14.1f\n", "cast per pixel (ns)", 1e9 * cast_per_pixel);
   std::printf("%-44s %14.1f\n", "brute-force baseline per ray (ns)", 1e9 * brute_per_ray);

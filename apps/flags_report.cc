@@ -14,6 +14,10 @@ DEFINE_double(report_error_max, 0.0,
               "percentile of the final errors.");
 DEFINE_int32(report_image_width, 480, "Width of the report's main pictures in pixels (16..8192).");
 DEFINE_int32(report_image_height, 560, "Height of the report's main pictures in pixels (16..8192).");
+DEFINE_double(report_overlay_opacity, 1.0,
+              "Opacity of the template in template-over-scan overlays, (0, 1]: 1 = one z-buffer "
+              "(blue where the template is in front, grey where the scan is), below 1 = a "
+              "translucent template.");
 DEFINE_int32(report_supersample, 2,
              "Anti-aliasing: samples per pixel along each axis (1..8; 1 = none).");
 
@@ -28,6 +32,7 @@ ReportOptions ReportOptionsFromFlags() {
   options.pictures.width = FLAGS_report_image_width;
   options.pictures.height = FLAGS_report_image_height;
   options.pictures.supersample = FLAGS_report_supersample;
+  options.pictures.overlay_template_opacity = FLAGS_report_overlay_opacity;
   try {
     options.Check();
   } catch (const InputError& error) {

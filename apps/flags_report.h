@@ -12,6 +12,7 @@ DECLARE_double(report_error_max);
 DECLARE_int32(report_image_width);
 DECLARE_int32(report_image_height);
 DECLARE_int32(report_supersample);
+DECLARE_double(report_overlay_opacity);
 
 namespace facefit::app {
 

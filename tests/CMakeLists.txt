@@ -38,5 +38,5 @@ foreach(src ${test_srcs})
   if(dir_key STREQUAL "apps")
     add_dependencies(${name} facefit)  # Command-line tests run the built executable.
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
 endforeach()

@@ -5,7 +5,9 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "facefit/geometry/cotmatrix.h"
@@ -36,6 +38,101 @@ Eigen::VectorXd ValuesOnPattern(const SparseMatrix& pattern, const SparseMatrix&
   }
   return values;
 }
+
+// CHOLMOD through its C API (Eigen's wrapper hides the factor, and the factor is what a low-rank
+// update needs). The symbolic analysis (fill-reducing ordering, supernodes) is done once; every
+// refactorisation copies it and runs the supernodal numeric factorisation, then converts the
+// result to simplicial LDL' so that cholmod_updown can modify it in place when only a few
+// weights change.
+class CholmodFactor {
+ public:
+  CholmodFactor() {
+    cholmod_start(&common_);
+    common_.print = 0;  // We report a failed factorisation ourselves.
+    common_.supernodal = CHOLMOD_SUPERNODAL;
+  }
+  ~CholmodFactor() {
+    if (factor_ != nullptr) cholmod_free_factor(&factor_, &common_);
+    if (symbolic_ != nullptr) cholmod_free_factor(&symbolic_, &common_);
+    cholmod_finish(&common_);
+  }
+  CholmodFactor(const CholmodFactor&) = delete;
+  CholmodFactor& operator=(const CholmodFactor&) = delete;
+
+  bool analysed() const { return symbolic_ != nullptr; }
+
+  // `matrix`: full symmetric storage; CHOLMOD reads its lower triangle.
+  void Analyze(const SparseMatrix& matrix) {
+    cholmod_sparse a = Eigen::viewAsCholmod(matrix.selfadjointView<Eigen::Lower>());
+    symbolic_ = cholmod_analyze(&a, &common_);
+    CHECK(symbolic_ != nullptr) << "cholmod_analyze failed, status " << common_.status;
+    const int n = static_cast<int>(symbolic_->n);
+    const int* perm = static_cast<const int*>(symbolic_->Perm);
+    row_of_.resize(n);
+    for (int k = 0; k < n; ++k) row_of_[perm[k]] = k;
+  }
+
+  // false when the matrix is not positive definite.
+  bool Factorize(const SparseMatrix& matrix) {
+    if (factor_ != nullptr) cholmod_free_factor(&factor_, &common_);
+    factor_ = cholmod_copy_factor(symbolic_, &common_);
+    cholmod_sparse a = Eigen::viewAsCholmod(matrix.selfadjointView<Eigen::Lower>());
+    cholmod_factorize(&a, factor_, &common_);
+    if (common_.status != CHOLMOD_OK || factor_->minor < factor_->n) return false;
+    cholmod_change_factor(CHOLMOD_REAL, /*to_ll=*/false, /*to_super=*/false, /*to_packed=*/true,
+                          /*to_monotonic=*/true, factor_, &common_);
+    return common_.status == CHOLMOD_OK;
+  }
+
+  // Adds delta_i to diagonal entry i for every (i, delta_i) by rank-one updates (delta > 0) and
+  // downdates (delta < 0) of the factor. false when the result is not positive definite.
+  bool UpdateDiagonal(const std::vector<std::pair<int, double>>& changes) {
+    for (const bool update : {true, false}) {
+      std::vector<std::pair<int, double>> columns;  // (permuted row, sqrt|delta|), row-sorted.
+      for (const auto& [i, delta] : changes) {
+        if ((delta > 0.0) == update && delta != 0.0) {
+          columns.emplace_back(row_of_[i], std::sqrt(std::abs(delta)));
+        }
+      }
+      if (columns.empty()) continue;
+      std::sort(columns.begin(), columns.end());
+      const int n = static_cast<int>(factor_->n);
+      const int r = static_cast<int>(columns.size());
+      cholmod_sparse* c = cholmod_allocate_sparse(n, r, r, /*sorted=*/true, /*packed=*/true,
+                                                  /*stype=*/0, CHOLMOD_REAL, &common_);
+      int* p = static_cast<int*>(c->p);
+      int* rows = static_cast<int*>(c->i);
+      double* x = static_cast<double*>(c->x);
+      for (int k = 0; k < r; ++k) {
+        p[k] = k;
+        rows[k] = columns[k].first;
+        x[k] = columns[k].second;
+      }
+      p[r] = r;
+      cholmod_updown(update, c, factor_, &common_);
+      cholmod_free_sparse(&c, &common_);
+      if (common_.status != CHOLMOD_OK || factor_->minor < factor_->n) return false;
+    }
+    return true;
+  }
+
+  Eigen::MatrixXd Solve(const Eigen::MatrixXd& rhs) {
+    Eigen::MatrixXd b = rhs;
+    cholmod_dense b_view = Eigen::viewAsCholmod(b);
+    cholmod_dense* x = cholmod_solve(CHOLMOD_A, factor_, &b_view, &common_);
+    CHECK(x != nullptr) << "cholmod_solve failed, status " << common_.status;
+    Eigen::MatrixXd solution =
+        Eigen::Map<Eigen::MatrixXd>(static_cast<double*>(x->x), rhs.rows(), rhs.cols());
+    cholmod_free_dense(&x, &common_);
+    return solution;
+  }
+
+ private:
+  cholmod_common common_;
+  cholmod_factor* symbolic_ = nullptr;
+  cholmod_factor* factor_ = nullptr;
+  std::vector<int> row_of_;  // Position of original row i in the factor's permuted order.
+};
 
 }  // namespace
 
@@ -129,6 +226,14 @@ void ShellSystemOptions::Check() const {
     ThrowExpected("ShellSystemOptions::cg_max_iterations", "an integer >= 1",
                   std::to_string(cg_max_iterations));
   }
+  if (max_update_rank < 0) {
+    ThrowExpected("ShellSystemOptions::max_update_rank", "an integer >= 0",
+                  std::to_string(max_update_rank));
+  }
+  if (max_updates_between_factorizations < 0) {
+    ThrowExpected("ShellSystemOptions::max_updates_between_factorizations", "an integer >= 0",
+                  std::to_string(max_updates_between_factorizations));
+  }
 }
 
 struct ShellSystem::Impl {
@@ -148,7 +253,14 @@ struct ShellSystem::Impl {
   bool factorized = false;
   bool analysed = false;
 
-  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> cholmod;
+  // The coefficients and weights the current factor is of (CHOLMOD: updates modify it).
+  double factor_ks = -1.0, factor_kb = -1.0, factor_kc = -1.0;
+  Eigen::VectorXd factor_weights;
+  int updates_since_factorization = 0;
+  int num_factorizations = 0;
+  int num_updates = 0;
+
+  CholmodFactor cholmod;
   Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt;
   Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper> cg;
   mutable int last_cg_iterations = 0;
@@ -209,7 +321,6 @@ ShellSystem::ShellSystem(ShellOperators operators, const ShellSystemOptions& opt
     if (label[root] < 0) label[root] = impl_->num_components++;
     impl_->component[i] = label[root];
   }
-  impl_->cholmod.cholmod().print = 0;  // We report a failed factorisation ourselves.
 }
 
 ShellSystem::~ShellSystem() = default;
@@ -217,6 +328,8 @@ ShellSystem::~ShellSystem() = default;
 int ShellSystem::matrix_nonzeros() const { return static_cast<int>(impl_->matrix.nonZeros()); }
 
 int ShellSystem::last_cg_iterations() const { return impl_->last_cg_iterations; }
+int ShellSystem::num_factorizations() const { return impl_->num_factorizations; }
+int ShellSystem::num_updates() const { return impl_->num_updates; }
 
 void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights) {
   const int n = num_vertices();
@@ -264,15 +377,40 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
 
   bool definite = true;
   switch (options_.linear_solver) {
-    case ShellLinearSolver::kCholmodSupernodal:
-      if (!impl_->analysed) impl_->cholmod.analyzePattern(impl_->matrix);
-      impl_->cholmod.factorize(impl_->matrix);
-      definite = impl_->cholmod.info() == Eigen::Success;
+    case ShellLinearSolver::kCholmodSupernodal: {
+      if (!impl_->cholmod.analysed()) impl_->cholmod.Analyze(impl_->matrix);
+      // Same coefficients and few changed weights: a low-rank update of the factor is exact and
+      // far cheaper than a refactorisation (a fit changes a handful of pairs per iteration).
+      std::vector<std::pair<int, double>> changes;
+      const bool same_coefficients = ks == impl_->factor_ks &&
+                                     kb == impl_->factor_kb && kc == impl_->factor_kc;
+      if (same_coefficients) {
+        for (int i = 0; i < n; ++i) {
+          if (weights[i] != impl_->factor_weights[i]) {
+            changes.emplace_back(i, kc * (weights[i] - impl_->factor_weights[i]));
+          }
+        }
+      }
+      const bool update =
+          same_coefficients &&
+          static_cast<int>(changes.size()) <= options_.max_update_rank &&
+          impl_->updates_since_factorization + static_cast<int>(changes.size()) <=
+              options_.max_updates_between_factorizations;
+      if (update && impl_->cholmod.UpdateDiagonal(changes)) {
+        impl_->updates_since_factorization += static_cast<int>(changes.size());
+        ++impl_->num_updates;
+      } else {
+        definite = impl_->cholmod.Factorize(impl_->matrix);
+        impl_->updates_since_factorization = 0;
+        ++impl_->num_factorizations;
+      }
       break;
+    }
     case ShellLinearSolver::kSimplicialLdlt:
       if (!impl_->analysed) impl_->ldlt.analyzePattern(impl_->matrix);
       impl_->ldlt.factorize(impl_->matrix);
       definite = impl_->ldlt.info() == Eigen::Success && impl_->ldlt.vectorD().minCoeff() > 0.0;
+      ++impl_->num_factorizations;
       break;
     case ShellLinearSolver::kConjugateGradient:
       impl_->cg.setTolerance(options_.cg_tolerance);
@@ -283,11 +421,16 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
   }
   impl_->analysed = true;
   if (!definite) {
+    impl_->factor_ks = -1.0;  // The factor no longer matches any coefficients.
     ThrowExpected("shell fit", "a positive definite system",
                   "a failed " + ShellLinearSolverName(options_.linear_solver) +
                       " factorisation (coefficients or weights too extreme)");
   }
   impl_->factorized = true;
+  impl_->factor_ks = ks;
+  impl_->factor_kb = kb;
+  impl_->factor_kc = kc;
+  impl_->factor_weights = weights;
 }
 
 Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
@@ -304,7 +447,7 @@ Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
   impl_->last_cg_iterations = 0;
   switch (options_.linear_solver) {
     case ShellLinearSolver::kCholmodSupernodal:
-      return impl_->cholmod.solve(rhs);
+      return impl_->cholmod.Solve(rhs);
     case ShellLinearSolver::kSimplicialLdlt:
       return impl_->ldlt.solve(rhs);
     case ShellLinearSolver::kConjugateGradient:

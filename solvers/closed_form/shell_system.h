@@ -107,6 +107,14 @@ struct ShellSystemOptions {
   ShellEnergy energy = ShellEnergy::kPaper;
   // Factorisation backend. Default kCholmodSupernodal (the fastest on face templates).
   ShellLinearSolver linear_solver = ShellLinearSolver::kCholmodSupernodal;
+  // CHOLMOD only: when Factorize() is called again with the same ks, kb, kc and at most this
+  // many changed weights, the factor is modified by rank-one updates/downdates (exact, and
+  // about 100x cheaper per changed weight than refactorising a face template) instead of being
+  // refactorised. >= 0; 0 always refactorises. Default 1000.
+  int max_update_rank = 1000;
+  // CHOLMOD only: refactorise anyway once this many rank-one modifications accumulated since the
+  // last factorisation (bounds the build-up of rounding). >= 0. Default 5000.
+  int max_updates_between_factorizations = 5000;
   // Conjugate gradients only: stop when |K x - b| <= cg_tolerance |b| for every column, (0, 1).
   // Default 1e-10 (the solution then agrees with a factorisation to about 1e-8 relative).
   double cg_tolerance = 1e-10;
@@ -127,7 +135,8 @@ class ShellSystem {
   ShellSystem& operator=(const ShellSystem&) = delete;
 
   // Sets the coefficients (ks, kb >= 0, kc > 0) and the per-vertex weights (#V, each >= 0) and
-  // refactorises numerically. Throws InputError when K is not positive definite, which happens
+  // makes the factorisation current: numerically refactorised, or (CHOLMOD, same coefficients,
+  // few changed weights; see max_update_rank) updated in place. Throws InputError when K is not positive definite, which happens
   // when some connected part of the template has no vertex with a positive weight.
   void Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights);
 
@@ -151,6 +160,9 @@ class ShellSystem {
 
   // Conjugate-gradient iterations of the last Solve() (sum over columns); 0 for factorisations.
   int last_cg_iterations() const;
+  // Numeric factorisations and low-rank updates done so far.
+  int num_factorizations() const;
+  int num_updates() const;
 
   const ShellOperators& operators() const { return operators_; }
   const ShellSystemOptions& options() const { return options_; }

@@ -4,7 +4,9 @@
 #
 # Usage: tests/fuzz/run_fuzzers.sh BUILD_DIR runs N      (each target for N executions)
 #        tests/fuzz/run_fuzzers.sh BUILD_DIR seconds S   (each target for S seconds)
-# Env:   JOBS (build parallelism, default 2), FUZZERS (space-separated subset of the targets).
+# Env:   JOBS (build parallelism, default 2), FUZZERS (space-separated subset of the targets),
+#        FUZZ_TIMEOUT (seconds one input may take before it counts as a hang, default 60: generous
+#        because a niced fuzzer on a busy machine can stall for seconds without any fault).
 # Corpora grow in BUILD_DIR/fuzz/corpus/<target>; crashing inputs land in
 # BUILD_DIR/fuzz/artifacts/<target>/ (copy them to tests/fuzz/regressions/<target>/ once fixed).
 # Exits 1 when any target crashed, leaked, timed out or ran out of memory.
@@ -21,6 +23,7 @@ amount=$3
 jobs=${JOBS:-2}
 all_fuzzers="ply obj frgc_abs frgc_abs_gz vrml bnd landmark_csv index_list image transform_json"
 fuzzers=${FUZZERS:-$all_fuzzers}
+timeout=${FUZZ_TIMEOUT:-60}
 
 # Optimised but with assertions on (Eigen's bounds checks and CHECKs stay active).
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
@@ -46,7 +49,7 @@ for name in $fuzzers; do
   status=0
   # New inputs go to the first corpus folder; the seeds and regressions are read only.
   "$build_dir/tests/fuzz/${name}_fuzzer" "$corpus" "$work/seeds/$name" "${extra[@]}" \
-    "${limit[@]}" -timeout=10 -rss_limit_mb=2048 -max_len=8192 -print_final_stats=1 \
+    "${limit[@]}" -timeout="$timeout" -rss_limit_mb=2048 -max_len=8192 -print_final_stats=1 \
     -artifact_prefix="$artifacts/" > "$log" 2>&1 || status=$?
   end=$(date +%s.%N)
   executions=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)

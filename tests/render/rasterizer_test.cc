@@ -109,6 +109,24 @@ TEST(Rasterizer, NearerTriangleWinsInEitherDrawOrder) {
   }
 }
 
+TEST(Rasterizer, SharedEdgesLeaveNoCracks) {
+  // A finely split square seen in perspective: pixel centres fall exactly on many shared
+  // diagonals; every one must be drawn (a crack shows the white background).
+  Mesh grid = testing::MakeGrid(20, 20, 2.0, 2.0);
+  grid.positions.col(0).array() -= 1.0;
+  grid.positions.col(1).array() -= 1.0;
+  Camera camera = Camera::LookAt(Eigen::Vector3d(0, 0, 4), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
+  camera.vertical_fov_deg = 2.0 * std::atan(0.5) * 180.0 / M_PI;
+  Material glass = Flat(Rgb(0, 0, 1));
+  glass.opacity = 0.5;  // Each pixel blended once: a pixel drawn twice would be bluer.
+  const Image image = RenderMesh(grid, glass, camera, Exact(200));
+  for (int y = 50; y < 150; ++y) {
+    for (int x = 50; x < 150; ++x) {
+      ASSERT_EQ(Pixel(image, x, y), Eigen::Vector3i(128, 128, 255)) << "pixel " << x << ", " << y;
+    }
+  }
+}
+
 TEST(Rasterizer, TranslucentMeshBlendsOverWhatIsBehindOnly) {
   const Mesh back = Quad(0.0);
   Mesh front = Quad(1.0);
@@ -288,6 +306,25 @@ TEST(Rasterizer, ViewsTurnAboutTheFrameUpAxis) {
   const ViewFrame turned = ViewFrame().Rotated(rotation);
   const Camera turned_front = FrameView(framed, turned, 0.0, 1.0);
   EXPECT_NEAR(turned_front.camera_from_world.row(2).dot(rotation.col(2)), 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace facefit
+
+namespace facefit {
+namespace {
+
+TEST(Rasterizer, ThreadsDoNotChangeThePicture) {
+  const Mesh sphere = testing::MakeSphere(30, 40, 1.0);
+  const Camera camera = FrameView(sphere.positions, ViewFrame(), 30.0, 1.0);
+  RenderOptions one;
+  one.width = 120;
+  one.height = 120;
+  one.max_threads = 1;
+  RenderOptions many = one;
+  many.max_threads = 8;
+  EXPECT_EQ(RenderMesh(sphere, Material(), camera, one).pixels,
+            RenderMesh(sphere, Material(), camera, many).pixels);
 }
 
 }  // namespace

@@ -69,6 +69,7 @@ struct SyntheticRun {
   double vertex_error = 0.01;
   double rotation_error_deg = 2.0;
   double scale_error_percent = 1.0;
+  double landmark_error = 0.02;
 };
 
 SyntheticRun MakeRun(const std::string& name) {
@@ -115,6 +116,19 @@ SyntheticRun MakeRun(const std::string& name) {
   }
   WriteFileAtomically(run.dir + "/fit.json", fit.dump(2));
   WriteFileAtomically(run.dir + "/flags.txt", "--ks=50\n--kb=20\n--seed=7\n");
+  // Landmarks at template vertices; the scan's are the fitted vertices moved by 0.02 along z.
+  Mesh template_mesh = fitted;
+  template_mesh.positions *= 0.5;
+  WriteMesh(run.dir + "/template.obj", template_mesh);
+  std::string template_csv, scan_csv;
+  for (int v : {0, 57, 220, 400}) {
+    const Eigen::Vector3d t = template_mesh.positions.row(v).transpose();
+    const Eigen::Vector3d s = fitted.positions.row(v).transpose() + Eigen::Vector3d(0, 0, run.landmark_error);
+    template_csv += std::to_string(t.x()) + "," + std::to_string(t.y()) + "," + std::to_string(t.z()) + "\n";
+    scan_csv += std::to_string(s.x()) + "," + std::to_string(s.y()) + "," + std::to_string(s.z()) + "\n";
+  }
+  WriteFileAtomically(run.dir + "/template_landmarks.csv", template_csv);
+  WriteFileAtomically(run.dir + "/scan_landmarks.csv", scan_csv);
   return run;
 }
 
@@ -164,6 +178,12 @@ TEST(Report, HeadlineNumbersMatchTheKnownErrors) {
   ASSERT_TRUE(summary.has_scan_distance);
   // The fitted cap lies on the unit sphere the scan approximates (chord error of a 40x60 sphere).
   EXPECT_LT(summary.fitted_to_scan.max, 5e-3);
+  ASSERT_TRUE(summary.has_landmark_error);
+  // The CSV holds 6 decimals (std::to_string), so positions are off by up to 5e-7 per axis.
+  constexpr double kCsvTolerance = 2e-6;
+  EXPECT_NEAR(summary.landmark_error.mean, run.landmark_error, kCsvTolerance);
+  EXPECT_NEAR(summary.landmark_error.max, run.landmark_error, kCsvTolerance);
+  EXPECT_EQ(summary.landmark_error.count, 4);
   const nlohmann::json metrics = nlohmann::json::parse(ReadText(fs::path(run.dir) / "report" / "metrics.json"));
   EXPECT_NEAR(metrics["vertex_error"]["mean"].get<double>(), run.vertex_error, kTolerance);
 }

@@ -375,6 +375,13 @@ Mesh ReadBody(Reader* reader, const PlyHeader& header, bool binary, const std::s
           if (property.is_list) {
             const double count = reader->Read(property.count_type, element, i, property);
             if (count < 0) ThrowExpected(reader->Where(), "a list count >= 0", std::to_string(count));
+            // Every item takes at least a byte; this also keeps the count convertible to an integer.
+            if (count > static_cast<double>(reader->remaining())) {
+              ThrowExpected(reader->Where(),
+                            "a list count for '" + property.name + "' the rest of the file can hold",
+                            std::to_string(count) + " with " + std::to_string(reader->remaining()) +
+                                " bytes left (truncated)");
+            }
             if (binary) {
               reader->Skip(static_cast<size_t>(count) * SizeOf(property.type), element, i, property);
             } else {
@@ -447,6 +454,13 @@ Mesh ReadBody(Reader* reader, const PlyHeader& header, bool binary, const std::s
         if (count_value < 0) {
           ThrowExpected(reader->Where(), "a list count >= 0 for '" + property.name + "'",
                         std::to_string(static_cast<long long>(count_value)));
+        }
+        // Every item takes at least a byte; this also keeps the count convertible to an integer.
+        if (count_value > static_cast<double>(reader->remaining())) {
+          ThrowExpected(reader->Where(),
+                        "a list count for '" + property.name + "' the rest of the file can hold",
+                        std::to_string(count_value) + " with " + std::to_string(reader->remaining()) +
+                            " bytes left (truncated)");
         }
         const size_t count = static_cast<size_t>(count_value);
         if (binary && count > reader->remaining() / SizeOf(property.type)) {

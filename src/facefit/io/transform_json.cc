@@ -10,15 +10,23 @@
 namespace facefit {
 namespace {
 
+// A short description of `value` for messages. Arrays and objects are never serialised: a hostile
+// file can nest them deep enough to overflow the stack of nlohmann's recursive dump().
+std::string Describe(const nlohmann::json& value) {
+  if (value.is_array()) return "an array of " + std::to_string(value.size()) + " elements";
+  if (value.is_object()) return "an object of " + std::to_string(value.size()) + " keys";
+  return value.dump().substr(0, 60);
+}
+
 double FiniteNumber(const nlohmann::json& value, const std::string& field) {
-  if (!value.is_number()) ThrowExpected(field, "a number", value.dump());
+  if (!value.is_number()) ThrowExpected(field, "a number", Describe(value));
   const double number = value.get<double>();
-  if (!std::isfinite(number)) ThrowExpected(field, "a finite number", value.dump());
+  if (!std::isfinite(number)) ThrowExpected(field, "a finite number", Describe(value));
   return number;
 }
 
 const nlohmann::json& Field(const nlohmann::json& json, const char* key, const std::string& where) {
-  if (!json.is_object()) ThrowExpected(where, "a JSON object", json.dump().substr(0, 40));
+  if (!json.is_object()) ThrowExpected(where, "a JSON object", Describe(json));
   const auto found = json.find(key);
   if (found == json.end()) ThrowExpected(where + ": " + key, std::string("a '") + key + "' key", "none");
   return *found;
@@ -35,12 +43,12 @@ Sim3 Sim3FromJson(const nlohmann::json& json, const std::string& where) {
   const std::string rotation_field = where + ": rotation";
   const nlohmann::json& rotation = Field(json, "rotation", where);
   if (!rotation.is_array() || rotation.size() != 3) {
-    ThrowExpected(rotation_field, "3 rows of 3 numbers (row-major)", rotation.dump().substr(0, 60));
+    ThrowExpected(rotation_field, "3 rows of 3 numbers (row-major)", Describe(rotation));
   }
   for (int r = 0; r < 3; ++r) {
     if (!rotation[r].is_array() || rotation[r].size() != 3) {
       ThrowExpected(rotation_field + "[" + std::to_string(r) + "]", "a row of 3 numbers",
-                    rotation[r].dump().substr(0, 60));
+                    Describe(rotation[r]));
     }
     for (int c = 0; c < 3; ++c) {
       transform.rotation(r, c) = FiniteNumber(
@@ -61,7 +69,7 @@ Sim3 Sim3FromJson(const nlohmann::json& json, const std::string& where) {
   const std::string translation_field = where + ": translation";
   const nlohmann::json& translation = Field(json, "translation", where);
   if (!translation.is_array() || translation.size() != 3) {
-    ThrowExpected(translation_field, "3 numbers", translation.dump().substr(0, 60));
+    ThrowExpected(translation_field, "3 numbers", Describe(translation));
   }
   for (int k = 0; k < 3; ++k) {
     transform.translation(k) =
@@ -89,6 +97,9 @@ Sim3 ReadSim3Json(const std::string& path) {
     json = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& error) {
     ThrowExpected(path + ": byte " + std::to_string(error.byte), "valid JSON", error.what());
+  } catch (const nlohmann::json::exception& error) {
+    // Not a syntax error but still the file's fault, e.g. a number too large for a double.
+    ThrowExpected(path, "valid JSON with finite numbers", error.what());
   }
   return Sim3FromJson(json, path);
 }

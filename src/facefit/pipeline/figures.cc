@@ -2,6 +2,7 @@
 
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -173,15 +174,20 @@ std::vector<Figure> MakeFitFigures(const std::string& run_dir, const FitResult& 
       }
     }
   }
-  // Legend: a swatch and "name (count)" per reason present.
-  const int scale = 2, line = 14 * scale;
-  Image legend = MakeImage(240 * scale / 2 + 60, line * static_cast<int>(std::size(reasons)) + 2 * line, Rgb(1, 1, 1));
-  int row = 0;
+  // Legend: a swatch and "name (count)" per reason.
+  const int scale = 2, line = 14 * scale, swatch = 10 * scale;
+  std::vector<std::string> entries;
+  int text_width = 0;
   for (size_t r = 0; r < std::size(reasons); ++r) {
-    const int y = line / 2 + row++ * line;
-    FillRect(&legend, 8, y, 8 + 10 * scale, y + 8 * scale, reasons[r].color);
-    DrawText(&legend, 16 + 10 * scale, y, std::string(reasons[r].name) + " (" + std::to_string(counts[r]) + ")",
-             Rgb(0, 0, 0), scale);
+    entries.push_back(std::string(reasons[r].name) + " (" + std::to_string(counts[r]) + ")");
+    text_width = std::max(text_width, TextWidth(entries.back(), scale));
+  }
+  Image legend = MakeImage(3 * swatch / 2 + text_width + 16, line * static_cast<int>(entries.size()) + line / 2,
+                           Rgb(1, 1, 1));
+  for (size_t r = 0; r < entries.size(); ++r) {
+    const int y = line / 2 + static_cast<int>(r) * line;
+    FillRect(&legend, 8, y - 2, 8 + swatch, y - 2 + swatch, reasons[r].color);
+    DrawText(&legend, 8 + 3 * swatch / 2, y, entries[r], Rgb(0, 0, 0), scale);
   }
   Figure figure{"Fit", "Pairs kept and rejected", {},
                 "Why each fitted vertex's final closest-point pair was kept or rejected. Rejected vertices have no "

@@ -8,6 +8,7 @@
 
 #include "facefit/mesh/normals.h"
 #include "facefit/mesh/topology.h"
+#include "facefit/pipeline/shell_irls.h"
 #include "facefit/util/errors.h"
 #include "solvers/ceres/loss_registry.h"
 
@@ -31,27 +32,6 @@ bool IsNonNegativeFinite(double value) { return value >= 0.0 && std::isfinite(va
 double RmsRadius(const Points& points) {
   const Eigen::RowVector3d centroid = points.colwise().mean();
   return std::sqrt((points.rowwise() - centroid).rowwise().squaredNorm().mean());
-}
-
-// One iteration's minimisation: from the current d (warm start) to the minimiser for fixed pairs.
-struct IterationOutcome {
-  double shell_energy = 0.0;
-  double fit_energy = 0.0;
-  int solver_iterations = 0;
-};
-
-// kc sum_i w_i rho(|d_i - t_i|^2) (rho(s) = s without a loss).
-double FitEnergy(const Points& d, const Points& targets, const Eigen::VectorXd& weights, double kc,
-                 const ceres::LossFunction* loss) {
-  double energy = 0.0;
-  for (int i = 0; i < weights.size(); ++i) {
-    if (!(weights[i] > 0.0)) continue;
-    const double s = (d.row(i) - targets.row(i)).squaredNorm();
-    double rho[3] = {s, 1.0, 0.0};
-    if (loss != nullptr) loss->Evaluate(s, rho);
-    energy += kc * weights[i] * rho[0];
-  }
-  return energy;
 }
 
 }  // namespace
@@ -201,28 +181,11 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
       const Eigen::VectorXd& weights = pairs.weight;
       const Stopwatch solve_stopwatch;
       if (closed_form) {
-        const Eigen::MatrixXd target_matrix = targets;
-        Eigen::VectorXd solve_weights = weights;
-        const int reweightings = loss == nullptr ? 1 : options_.irls_iterations;
-        int solves = 0;
-        for (int k = 0; k < reweightings; ++k) {
-          if (loss != nullptr) {
-            for (int i = 0; i < n; ++i) {
-              if (weights[i] > 0.0) {
-                solve_weights[i] =
-                    weights[i] * LossWeight(loss.get(), (d.row(i) - targets.row(i)).squaredNorm());
-              }
-            }
-          }
-          system_->Factorize(coefficients.ks, coefficients.kb, coefficients.kc, solve_weights);
-          const Eigen::MatrixXd guess = d;
-          const Points next = system_->Solve(target_matrix, &guess);
-          const double change = (next - d).rowwise().norm().maxCoeff();
-          d = next;
-          ++solves;
-          if (change <= options_.irls_tolerance * h) break;
-        }
-        report.solver_iterations += solves;
+        const IrlsOutcome outcome =
+            SolveShellIrls(system_.get(), coefficients.ks, coefficients.kb, coefficients.kc,
+                           targets, weights, loss.get(), options_.irls_iterations,
+                           options_.irls_tolerance * h, &d);
+        report.solver_iterations += outcome.solves;
         report.shell_energy = system_->ShellEnergyAt(d, coefficients.ks, coefficients.kb);
       } else {
         ShellProblem problem(&d);
@@ -242,10 +205,9 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
         }
         result.ceres_report = summary.FullReport();
         report.solver_iterations += static_cast<int>(summary.iterations.size());
-        const Eigen::MatrixXd dm = d;
-        report.shell_energy = system_->ShellEnergyAt(dm, coefficients.ks, coefficients.kb);
+        report.shell_energy = system_->ShellEnergyAt(d, coefficients.ks, coefficients.kb);
       }
-      report.fit_energy = FitEnergy(d, targets, weights, coefficients.kc, loss.get());
+      report.fit_energy = RobustFitEnergy(d, targets, weights, coefficients.kc, loss.get());
       report.energy = report.shell_energy + report.fit_energy;
       result.solve_seconds += solve_stopwatch.Seconds();
       pairs = find_pairs();

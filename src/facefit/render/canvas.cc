@@ -119,6 +119,8 @@ Image HStack(const std::vector<Image>& images, int gap, const Rgb& background) {
 }
 
 Image WithTitle(const Image& image, const std::string& title, int text_scale) {
+  // Smaller text rather than a title cut off at the picture's edges.
+  while (text_scale > 1 && TextWidth(title, text_scale) + 4 > image.width) --text_scale;
   const int band = TextHeight(title, text_scale) + 4 * text_scale;
   Image out = MakeImage(image.width, image.height + band, Rgb(1, 1, 1));
   DrawText(&out, std::max(0, (image.width - TextWidth(title, text_scale)) / 2), 3 * text_scale,

@@ -35,7 +35,8 @@ Image Tile(const std::vector<Image>& images, int columns, int gap, const Rgb& ba
 // `images` side by side at their own sizes, vertically centred, `gap` pixels between and around.
 Image HStack(const std::vector<Image>& images, int gap, const Rgb& background);
 
-// `image` with a band above holding `title` centred, in black at `text_scale`.
+// `image` with a band above holding `title` centred, in black at `text_scale` (or smaller, down to
+// 1, when the title would not fit the width).
 Image WithTitle(const Image& image, const std::string& title, int text_scale = 2);
 
 // A `size` by `size` RGB texture of `squares` by `squares` alternating cells, `a` at the

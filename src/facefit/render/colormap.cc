@@ -132,7 +132,7 @@ Image ColorBar(Colormap colormap, double lo, double hi, const ColorBarOptions& o
   const int label_band = options.label.empty() ? 0 : TextHeight(options.label, s) + 2 * s;
   const int note_band = top_note.empty() ? 0 : TextHeight(top_note, s) + s;
   const int bar_x = pad, bar_y = pad + label_band + note_band;
-  const int width = std::max({bar_x + options.thickness + 3 * s + label_width + pad,
+  const int width = std::max({bar_x + options.thickness + 5 * s + label_width + pad,
                               pad + TextWidth(options.label, s) + pad,
                               pad + TextWidth(top_note, s) + pad});
   const int height = bar_y + options.length + pad + 6 * s;
@@ -148,8 +148,9 @@ Image ColorBar(Colormap colormap, double lo, double hi, const ColorBarOptions& o
   for (size_t i = 0; i < ticks.size(); ++i) {
     const double t = (ticks[i] - lo) / (hi - lo);
     const int y = bar_y + static_cast<int>(std::lround((1.0 - t) * (options.length - 1)));
+    // A short tick, then the label after a clear gap (so the tick does not read as a minus).
     FillRect(&image, bar_x + options.thickness, y, bar_x + options.thickness + 2 * s, y + 1, black);
-    DrawText(&image, bar_x + options.thickness + 3 * s, y - 4 * s, labels[i], black, s);
+    DrawText(&image, bar_x + options.thickness + 5 * s, y - 4 * s, labels[i], black, s);
   }
   return image;
 }

@@ -18,6 +18,9 @@ void PictureOptions::Check() const {
   if (!(margin >= 0.0 && margin <= 0.45)) {
     ThrowExpected("PictureOptions.margin", "[0, 0.45]", std::to_string(margin));
   }
+  if (!(overlay_template_opacity > 0.0 && overlay_template_opacity <= 1.0)) {
+    ThrowExpected("PictureOptions.overlay_template_opacity", "(0, 1]", std::to_string(overlay_template_opacity));
+  }
 }
 
 RenderOptions PictureOptions::Render() const {
@@ -61,6 +64,7 @@ Image OverlayPicture(const Mesh& scan, const Mesh& model, const ViewFrame& frame
   Material scan_material, model_material;
   scan_material.color = options.scan_color;
   model_material.color = options.template_color;
+  model_material.opacity = options.overlay_template_opacity;
   return Render({{&scan, scan_material}, {&model, model_material}},
                 CameraFor(model.positions, frame, view, options), options.Render());
 }

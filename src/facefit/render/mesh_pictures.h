@@ -31,6 +31,9 @@ struct PictureOptions {
   Rgb template_color = Rgb(0.30, 0.50, 0.95);
   // Colour of meshes drawn alone. Default light grey.
   Rgb mesh_color = Rgb(0.80, 0.80, 0.80);
+  // Opacity of the template in overlays, (0, 1]: 1 puts both in one z-buffer (the paper's
+  // mottle); below 1 the template is a translucent layer over the scan. Default 1.
+  double overlay_template_opacity = 1.0;
 
   void Check() const;
   RenderOptions Render() const;
@@ -46,7 +49,8 @@ Image TexturedPicture(const Mesh& mesh, const Image& texture, const ViewFrame& f
                       const PictureOptions& options);
 
 // `model` (template colour) and `scan` (scan colour) in one z-buffer: where the template lies in
-// front of the scan it shows blue, behind it grey, so a good fit is a fine blue-grey mottle.
+// front of the scan it shows blue, behind it grey, so a good fit is a fine blue-grey mottle (or,
+// with options.overlay_template_opacity < 1, the template as a translucent layer).
 // Framed on `model` (the face), so the scan's extra neck or shoulders do not shrink the face.
 Image OverlayPicture(const Mesh& scan, const Mesh& model, const ViewFrame& frame, View view,
                      const PictureOptions& options);

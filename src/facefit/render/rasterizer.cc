@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <thread>
 
 #include "facefit/mesh/normals.h"
 #include "facefit/util/errors.h"
@@ -116,6 +117,7 @@ void RenderOptions::Check() const {
   if (supersample < 1 || supersample > 8) {
     ThrowExpected("RenderOptions.supersample", "1..8", std::to_string(supersample));
   }
+  if (max_threads < 1) ThrowExpected("RenderOptions.max_threads", ">= 1", std::to_string(max_threads));
   if (!(light.ambient >= 0 && light.ambient <= 1)) {
     ThrowExpected("RenderOptions.light.ambient", "[0, 1]", std::to_string(light.ambient));
   }
@@ -433,56 +435,65 @@ Image Render(const std::vector<SceneMesh>& scene, const Camera& camera,
     }
   }
 
-  VisibilityBuffer opaque(width, band_rows), layer(width, band_rows);
-  std::vector<float> color(static_cast<size_t>(width) * band_rows * 3);
-  auto shade_buffer = [&](const VisibilityBuffer& buffer, double opacity) {
-    for (size_t s = 0; s < buffer.triangle.size(); ++s) {
-      if (buffer.triangle[s] < 0) continue;
-      const Rgb c = ShadeSample(prepared[buffer.object[s]], buffer.triangle[s], buffer.b1[s],
-                                buffer.b2[s], camera, light_world, options);
-      for (int k = 0; k < 3; ++k) {
-        const float value = static_cast<float>(std::clamp(c[k], 0.0, 1.0));
-        color[3 * s + k] = static_cast<float>(opacity * value + (1.0 - opacity) * color[3 * s + k]);
-      }
-    }
-  };
-
   Image image(options.width, options.height, 3);
   const double inv = 1.0 / (ss * ss);
-  for (int b = 0; b < num_bands; ++b) {
-    const int row0 = b * band_rows;
-    for (size_t s = 0; s < color.size() / 3; ++s) {
-      for (int k = 0; k < 3; ++k) color[3 * s + k] = static_cast<float>(options.background[k]);
-    }
-    opaque.Clear(row0);
-    for (size_t i = 0; i < scene.size(); ++i) {
-      if (scene[i].material.opacity >= 1.0) {
-        Rasterize(*scene[i].mesh, static_cast<int>(i), faces[b][i], screen[i], nullptr, &opaque);
-      }
-    }
-    shade_buffer(opaque, 1.0);
-    for (size_t i = 0; i < scene.size(); ++i) {
-      if (scene[i].material.opacity >= 1.0) continue;
-      layer.Clear(row0);
-      Rasterize(*scene[i].mesh, static_cast<int>(i), faces[b][i], screen[i], &opaque.closeness,
-                &layer);
-      shade_buffer(layer, scene[i].material.opacity);
-    }
-    // Box-filter the band's samples down to output pixels.
-    for (int y = row0 / ss; y < std::min(options.height, (row0 + band_rows) / ss); ++y) {
-      for (int x = 0; x < options.width; ++x) {
+  // Bands are independent: threads take every n-th band, each with its own small buffers, and
+  // write disjoint rows of `image`.
+  auto render_bands = [&](int first_band, int band_step) {
+    VisibilityBuffer opaque(width, band_rows), layer(width, band_rows);
+    std::vector<float> color(static_cast<size_t>(width) * band_rows * 3);
+    auto shade_buffer = [&](const VisibilityBuffer& buffer, double opacity) {
+      for (size_t s = 0; s < buffer.triangle.size(); ++s) {
+        if (buffer.triangle[s] < 0) continue;
+        const Rgb c = ShadeSample(prepared[buffer.object[s]], buffer.triangle[s], buffer.b1[s],
+                                  buffer.b2[s], camera, light_world, options);
         for (int k = 0; k < 3; ++k) {
-          double sum = 0.0;
-          for (int dy = 0; dy < ss; ++dy) {
-            const size_t row = static_cast<size_t>(y * ss + dy - row0) * width;
-            for (int dx = 0; dx < ss; ++dx) sum += color[3 * (row + x * ss + dx) + k];
+          const float value = static_cast<float>(std::clamp(c[k], 0.0, 1.0));
+          color[3 * s + k] = static_cast<float>(opacity * value + (1.0 - opacity) * color[3 * s + k]);
+        }
+      }
+    };
+    for (int b = first_band; b < num_bands; b += band_step) {
+      const int row0 = b * band_rows;
+      for (size_t s = 0; s < color.size() / 3; ++s) {
+        for (int k = 0; k < 3; ++k) color[3 * s + k] = static_cast<float>(options.background[k]);
+      }
+      opaque.Clear(row0);
+      for (size_t i = 0; i < scene.size(); ++i) {
+        if (scene[i].material.opacity >= 1.0) {
+          Rasterize(*scene[i].mesh, static_cast<int>(i), faces[b][i], screen[i], nullptr, &opaque);
+        }
+      }
+      shade_buffer(opaque, 1.0);
+      for (size_t i = 0; i < scene.size(); ++i) {
+        if (scene[i].material.opacity >= 1.0) continue;
+        layer.Clear(row0);
+        Rasterize(*scene[i].mesh, static_cast<int>(i), faces[b][i], screen[i], &opaque.closeness,
+                  &layer);
+        shade_buffer(layer, scene[i].material.opacity);
+      }
+      // Box-filter the band's samples down to output pixels.
+      for (int y = row0 / ss; y < std::min(options.height, (row0 + band_rows) / ss); ++y) {
+        for (int x = 0; x < options.width; ++x) {
+          for (int k = 0; k < 3; ++k) {
+            double sum = 0.0;
+            for (int dy = 0; dy < ss; ++dy) {
+              const size_t row = static_cast<size_t>(y * ss + dy - row0) * width;
+              for (int dx = 0; dx < ss; ++dx) sum += color[3 * (row + x * ss + dx) + k];
+            }
+            image.at(x, y)[k] =
+                static_cast<std::uint8_t>(std::lround(std::clamp(sum * inv, 0.0, 1.0) * 255.0));
           }
-          image.at(x, y)[k] =
-              static_cast<std::uint8_t>(std::lround(std::clamp(sum * inv, 0.0, 1.0) * 255.0));
         }
       }
     }
-  }
+  };
+  const int threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1,
+                                 std::min(options.max_threads, num_bands));
+  std::vector<std::thread> workers;
+  for (int t = 1; t < threads; ++t) workers.emplace_back(render_bands, t, threads);
+  render_bands(0, threads);
+  for (std::thread& worker : workers) worker.join();
   return image;
 }
 

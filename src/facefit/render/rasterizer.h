@@ -120,6 +120,9 @@ struct RenderOptions {
   // true skips triangles facing away from the camera; false draws both sides (scans often have
   // mixed orientation). Default false.
   bool cull_back_faces = false;
+  // At most this many threads (bands of rows in parallel), also capped by the hardware's, >= 1.
+  // The picture does not depend on it. Default 8.
+  int max_threads = 8;
 
   // Throws InputError naming the field when a value is out of range.
   void Check() const;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -15,6 +16,7 @@
 
 #include "facefit/geometry/closest_point.h"
 #include "facefit/io/image.h"
+#include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/io/transform_json.h"
 #include "facefit/render/canvas.h"
@@ -130,6 +132,10 @@ nlohmann::json RunSummaryToJson(const RunSummary& summary) {
   if (summary.has_vertex_error) json["vertex_error"] = errors(summary.vertex_error);
   if (summary.has_visible_vertex_error) json["visible_vertex_error"] = errors(summary.visible_vertex_error);
   if (summary.has_scan_distance) json["fitted_to_scan"] = errors(summary.fitted_to_scan);
+  if (summary.has_landmark_error) {
+    json["landmark_error"] = errors(summary.landmark_error);
+    json["rigid_landmark_error"] = errors(summary.rigid_landmark_error);
+  }
   if (summary.align_seconds >= 0) json["align_seconds"] = summary.align_seconds;
   if (summary.fit_seconds >= 0) json["fit_seconds"] = summary.fit_seconds;
   return json;
@@ -138,8 +144,8 @@ nlohmann::json RunSummaryToJson(const RunSummary& summary) {
 namespace {
 
 const char* const kMeshExtensions[] = {".obj", ".ply", ".wrl", ".abs", ".abs.gz"};
-const char* const kKnownSections[] = {"Inputs", "Alignment", "Fit", "Accuracy", "Texture",
-                                      "Expressions", "Tracking"};
+const char* const kKnownSections[] = {"Summary", "Inputs", "Alignment", "Fit", "Accuracy",
+                                      "Texture", "Expressions", "Tracking"};
 
 std::string FindMeshFile(const fs::path& dir, const std::string& stem) {
   for (const char* extension : kMeshExtensions) {
@@ -358,6 +364,20 @@ class ReportBuilder {
     return ColorBar(options_.colormap, 0.0, hi, bar);
   }
 
+  // The existing file a flag of flags.txt names, or "".
+  std::string FlagFile(const std::string& name) const {
+    for (const auto& [key, value] : flags_) {
+      if (key == name && !value.empty() && fs::is_regular_file(value)) return value;
+    }
+    return "";
+  }
+  // D/name when it exists, else the file of --flag.
+  std::string RunFileOrFlag(const std::string& name, const std::string& flag) const {
+    const fs::path path = run_dir_ / name;
+    return fs::is_regular_file(path) ? path.string() : FlagFile(flag);
+  }
+  void AddLandmarks(std::vector<std::pair<std::string, std::string>>* rows);
+
   void LoadRun();
   void AddInputs();
   void AddAlignment();
@@ -369,7 +389,7 @@ class ReportBuilder {
   fs::path run_dir_, report_dir_;
   const ReportOptions& options_;
   RunSummary summary_;
-  std::vector<Section> sections_;
+  std::deque<Section> sections_;  // A deque: references to sections stay valid as more are added.
   std::vector<std::string> files_;  // Run files read, for the "Files" list.
   std::vector<std::pair<std::string, std::string>> flags_;
   nlohmann::json align_, fit_, truth_;
@@ -408,12 +428,7 @@ void ReportBuilder::LoadRun() {
   if (!align_.is_null()) estimated_ = TransformOf(align_, (run_dir_ / "align.json").string());
   if (!truth_.is_null()) truth_transform_ = TransformOf(truth_, (run_dir_ / "truth.json").string());
 
-  auto flag = [&](const std::string& name) {
-    for (const auto& [key, value] : flags_) {
-      if (key == name && !value.empty() && fs::is_regular_file(value)) return value;
-    }
-    return std::string();
-  };
+  auto flag = [&](const std::string& name) { return FlagFile(name); };
   std::string template_path = FindMeshFile(run_dir_, "template");
   if (template_path.empty()) template_path = flag("template");
   std::string scan_path = FindMeshFile(run_dir_, "scan");
@@ -564,7 +579,7 @@ void ReportBuilder::AddFit() {
   if (!fit_.is_null()) {
     section.tables.push_back("<h3>fit.json</h3>\n" + KeyValueTable(ScalarRows(fit_, {"stages"})));
     if (fit_.contains("stages") && fit_["stages"].is_array() && !fit_["stages"].empty()) {
-      section.tables.push_back("<h3>Stages</h3>\n" + ArrayTable(fit_["stages"], "stage"));
+      section.tables.push_back("<h3>Stages</h3>\n" + ArrayTable(fit_["stages"], "#"));
       PlotSeries series;
       series.label = "fit";
       for (size_t i = 0; i < fit_["stages"].size(); ++i) {
@@ -601,7 +616,7 @@ void ReportBuilder::AddFit() {
       std::string title = "stage " + std::to_string(i);
       if (stages_json.is_array() && i < stages_json.size() && stages_json[i].is_object() &&
           stages_json[i].contains("ks") && stages_json[i]["ks"].is_number()) {
-        title += " ks " + Number(stages_json[i]["ks"].get<double>(), 3);
+        title += " (ks " + Number(stages_json[i]["ks"].get<double>(), 3) + ")";
       }
       titles.push_back(title);
     }
@@ -625,7 +640,7 @@ void ReportBuilder::AddFit() {
         const ErrorSummary stats = Summarize(distances[i]);
         figure.images.push_back(SavePng(name, WithTitle(ScalarPicture(*meshes[i], distances[i], 0.0, hi, options_.colormap,
                                                                       scan_frame_, View::kFront, p),
-                                                        titles[i] + ": median " + Number(stats.median, 3))));
+                                                        titles[i] + "\nmedian " + Number(stats.median, 3))));
       }
       figure.images.push_back(SavePng("distance_colorbar.png", ColorBarFor(hi, "distance (" + units_ + ")", p.height - 80)));
       AddFigure(figure);
@@ -670,7 +685,9 @@ void ReportBuilder::AddFit() {
 }
 
 void ReportBuilder::AddAccuracy() {
-  Section& section = SectionNamed("Accuracy");
+  // The headline numbers go first on the page; the accuracy pictures stay after the fit.
+  Section& section = SectionNamed("Summary");
+  SectionNamed("Accuracy");
   std::vector<std::pair<std::string, std::string>> rows;
   const double width = summary_.face_width;
   auto percent = [&](double value) { return width > 0 ? " (" + Fixed(100.0 * value / width, 2) + " % of face width)" : std::string(); };
@@ -761,6 +778,7 @@ void ReportBuilder::AddAccuracy() {
       }
     }
   }
+  AddLandmarks(&rows);
   if (summary_.has_scan_distance) {
     const ErrorSummary& e = summary_.fitted_to_scan;
     rows.emplace_back("fitted to scan distance median", Number(e.median) + " " + units_ + percent(e.median));
@@ -770,6 +788,62 @@ void ReportBuilder::AddAccuracy() {
   if (summary_.align_seconds >= 0) rows.emplace_back("align time", Fixed(summary_.align_seconds, 3) + " s");
   if (summary_.fit_seconds >= 0) rows.emplace_back("fit time", Fixed(summary_.fit_seconds, 3) + " s");
   if (!rows.empty()) section.tables.insert(section.tables.begin(), KeyValueTable(rows));
+}
+
+void ReportBuilder::AddLandmarks(std::vector<std::pair<std::string, std::string>>* rows) {
+  const std::string template_path = RunFileOrFlag("template_landmarks.csv", "template_landmarks");
+  const std::string scan_path = RunFileOrFlag("scan_landmarks.csv", "scan_landmarks");
+  if (template_path.empty() || scan_path.empty() || template_ == nullptr || fitted_ == nullptr ||
+      template_->num_triangles() == 0) {
+    return;
+  }
+  files_.push_back(template_path);
+  files_.push_back(scan_path);
+  const Points on_template = ReadLandmarkPositions(template_path);
+  const Points on_scan = ReadLandmarkPositions(scan_path);
+  if (on_template.rows() != on_scan.rows()) {
+    ThrowExpected(scan_path, std::to_string(on_template.rows()) + " landmarks (as " + template_path + ")",
+                  std::to_string(on_scan.rows()));
+  }
+  if (fitted_->num_vertices() != template_->num_vertices()) {
+    ThrowExpected("fitted mesh", std::to_string(template_->num_vertices()) + " vertices (the template's)",
+                  std::to_string(fitted_->num_vertices()));
+  }
+  // A landmark is a point of the template's surface: its triangle and barycentrics say where it
+  // is on any mesh of the template's topology.
+  const SurfaceIndex template_index(*template_);
+  auto carried = [&](const Mesh& mesh, const SurfacePoint& at) -> Eigen::Vector3d {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) {
+      p += at.barycentric[k] * mesh.positions.row(template_->triangles(at.triangle, k)).transpose();
+    }
+    return p;
+  };
+  std::vector<double> fitted_errors, rigid_errors;
+  std::vector<std::string> per_landmark;
+  for (Eigen::Index i = 0; i < on_template.rows(); ++i) {
+    const SurfacePoint at = template_index.Closest(on_template.row(i).transpose());
+    const Eigen::Vector3d target = on_scan.row(i).transpose();
+    fitted_errors.push_back((carried(*fitted_, at) - target).norm());
+    if (aligned_ != nullptr && aligned_->num_vertices() == template_->num_vertices()) {
+      rigid_errors.push_back((carried(*aligned_, at) - target).norm());
+    }
+    per_landmark.push_back(Number(fitted_errors.back(), 3));
+  }
+  summary_.has_landmark_error = true;
+  summary_.landmark_error = Summarize(fitted_errors);
+  summary_.rigid_landmark_error = Summarize(rigid_errors);
+  const double width = summary_.face_width;
+  auto percent = [&](double value) { return width > 0 ? " (" + Fixed(100.0 * value / width, 2) + " % of face width)" : std::string(); };
+  if (!rigid_errors.empty()) {
+    rows->emplace_back("landmark error after alignment, mean (" + std::to_string(rigid_errors.size()) + ")",
+                       Number(summary_.rigid_landmark_error.mean) + " " + units_ + percent(summary_.rigid_landmark_error.mean));
+  }
+  rows->emplace_back("landmark error after fit, mean (" + std::to_string(fitted_errors.size()) + ")",
+                     Number(summary_.landmark_error.mean) + " " + units_ + percent(summary_.landmark_error.mean));
+  std::string list;
+  for (size_t i = 0; i < per_landmark.size(); ++i) list += (i ? ", " : "") + per_landmark[i];
+  rows->emplace_back("landmark errors after fit, in file order", list);
 }
 
 void ReportBuilder::AddExtraFigures() {
@@ -916,6 +990,11 @@ std::string FormatRunSummary(const RunSummary& summary) {
   };
   if (summary.has_vertex_error) errors("fit vs ground truth, all", summary.vertex_error);
   if (summary.has_visible_vertex_error) errors("fit vs ground truth, measured", summary.visible_vertex_error);
+  if (summary.has_landmark_error) {
+    out << "landmarks (" << summary.landmark_error.count << "): mean error " << Number(summary.rigid_landmark_error.mean, 3)
+        << " after alignment, " << Number(summary.landmark_error.mean, 3) << " " << unit << " (" << pct(summary.landmark_error.mean)
+        << " % of face width) after fit\n";
+  }
   if (summary.has_scan_distance) {
     const ErrorSummary& e = summary.fitted_to_scan;
     out << "fitted to scan surface: median " << Number(e.median, 3) << ", p95 " << Number(e.p95, 3) << " "

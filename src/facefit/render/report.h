@@ -28,6 +28,11 @@
 //   D/fitted.EXT          the fitted template (scan frame, template topology).
 //   D/ground_truth.EXT    the true face in template topology (scan frame), when known.
 //   D/ground_truth_visible.txt  per template vertex, 1 when the scan measured it, else 0.
+//   D/template_landmarks.csv, D/scan_landmarks.csv  matching landmark positions ("x,y,z" lines
+//                         or .bnd; template frame and scan frame): the report maps each template
+//                         landmark through its closest template triangle onto the aligned and
+//                         fitted meshes and measures the distance to the scan's landmark. When
+//                         absent, --template_landmarks / --scan_landmarks in flags.txt are used.
 //   D/stages/*.EXT        the fitted template after each annealing stage, in file-name order
 //                         (stage_00.obj, stage_01.obj, ...), matching fit.json's "stages".
 //   D/figures.json        figures made elsewhere (pipeline/figures.h, later texture, expression
@@ -115,6 +120,11 @@ struct RunSummary {
   ErrorSummary vertex_error;
   bool has_visible_vertex_error = false;
   ErrorSummary visible_vertex_error;
+  // Landmarks (template_landmarks / scan_landmarks): carried by the fitted template, and by the
+  // aligned template (rigid only), against the scan's landmarks.
+  bool has_landmark_error = false;
+  ErrorSummary landmark_error;
+  ErrorSummary rigid_landmark_error;
   // Fitted vertices to the scan surface (closest points, every vertex).
   bool has_scan_distance = false;
   ErrorSummary fitted_to_scan;

@@ -2,6 +2,7 @@
 
 #include <glog/logging.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -209,6 +210,7 @@ FaceMeasures MeasureFace(const Mesh& face) {
   measures.center_x = 0.5 * (low.x() + high.x());
   measures.top_y = high.y();
   measures.front_z = high.z();
+  measures.center = 0.5 * (low + high).transpose();
   const std::vector<std::vector<int>> loops = BoundaryLoops(face.triangles, face.num_vertices());
   if (!loops.empty()) {
     for (int v : loops.front()) measures.outline.push_back(face.positions.row(v).transpose());
@@ -252,7 +254,8 @@ std::vector<SceneSurface> MakeHeadDistractors(const FaceMeasures& face, const Di
            outline.SignedDistance(Eigen::Vector2d(p.x(), p.y())) < -kScalpOverlap;
   };
   const double bottom_clip = centre.y() - 0.75 * radii.y();
-  // Scalp offsets toward the outline (computed once, shared by the hair laid over it).
+  // Bends the front of an ellipsoid mesh toward the face's outline (the scalp, and the hair laid
+  // over it before its thickness is added).
   auto bend_toward_outline = [&](Mesh* mesh) {
     for (int v = 0; v < mesh->num_vertices(); ++v) {
       Eigen::Vector3d p = mesh->positions.row(v).transpose();

@@ -67,6 +67,8 @@ struct FaceMeasures {
   double center_x = 0.0;  // Middle of the x extent.
   double top_y = 0.0;     // Highest y (forehead).
   double front_z = 0.0;   // Highest z (nose tip).
+  // Centre of the bounding box: the head turns about it.
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
   // The outer boundary loop (the longest one), in order; empty for a closed mesh.
   std::vector<Eigen::Vector3d> outline;
 };

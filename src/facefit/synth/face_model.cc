@@ -82,21 +82,54 @@ struct Grid {
   std::vector<int> eye_side;
   std::vector<int> mouth_side;
   std::vector<Eigen::Vector3i> triangles;
+  // Mirror image (s -> -s) of every vertex; itself on the midline.
+  std::vector<int> mirror;
 };
 
-// s positions of a row: [-half, half] split at `breaks` (ascending, inside), each piece divided
-// into pieces of about `spacing`.
+// s positions of a row, mirror-symmetric: [0, half] split at `breaks` (ascending, inside),
+// each piece divided into pieces of about `spacing`, then mirrored onto [-half, 0).
 std::vector<double> RowPositions(double half, const std::vector<double>& breaks, double spacing) {
-  std::vector<double> knots = {-half};
+  std::vector<double> knots = {0.0};
   for (double b : breaks) knots.push_back(b);
   knots.push_back(half);
-  std::vector<double> positions;
+  std::vector<double> right;
   for (size_t k = 0; k + 1 < knots.size(); ++k) {
     const int n = std::max(1, static_cast<int>(std::lround((knots[k + 1] - knots[k]) / spacing)));
-    for (int i = 0; i < n; ++i) positions.push_back(knots[k] + (knots[k + 1] - knots[k]) * i / n);
+    for (int i = 0; i < n; ++i) right.push_back(knots[k] + (knots[k + 1] - knots[k]) * i / n);
   }
-  positions.push_back(half);
+  right.push_back(half);
+  std::vector<double> positions;
+  for (size_t k = right.size() - 1; k > 0; --k) positions.push_back(-right[k]);
+  positions.insert(positions.end(), right.begin(), right.end());
   return positions;
+}
+
+// Zips two rows of vertices (ids with their s positions, ascending from a shared start) into a
+// strip of triangles, always taking the shorter new diagonal. `flip` reverses the winding (for
+// the mirrored half of a row).
+void ZipRows(const std::vector<int>& low, const std::vector<double>& low_s, const std::vector<int>& up,
+             const std::vector<double>& up_s, double dy, bool flip, std::vector<Eigen::Vector3i>* triangles) {
+  auto add = [&](int a, int b, int c) {
+    triangles->push_back(flip ? Eigen::Vector3i(a, c, b) : Eigen::Vector3i(a, b, c));
+  };
+  size_t i = 0, k = 0;
+  while (i + 1 < low.size() || k + 1 < up.size()) {
+    bool advance_low;
+    if (i + 1 >= low.size()) {
+      advance_low = false;
+    } else if (k + 1 >= up.size()) {
+      advance_low = true;
+    } else {
+      advance_low = std::hypot(low_s[i + 1] - up_s[k], dy) <= std::hypot(up_s[k + 1] - low_s[i], dy);
+    }
+    if (advance_low) {
+      add(low[i], low[i + 1], up[k]);
+      ++i;
+    } else {
+      add(low[i], up[k + 1], up[k]);
+      ++k;
+    }
+  }
 }
 
 bool InsideSlit(double s, const std::vector<std::pair<double, double>>& slits) {
@@ -133,9 +166,9 @@ Grid BuildGrid(const FaceSurface& surface, double spacing) {
     const double y = rows[j];
     const bool is_eye = static_cast<int>(j) == eye_row;
     const bool is_mouth = static_cast<int>(j) == mouth_row;
-    std::vector<double> breaks = {0.0};
-    if (is_eye) breaks = {-L::kEyeOuterS, -L::kEyeInnerS, 0.0, L::kEyeInnerS, L::kEyeOuterS};
-    if (is_mouth) breaks = {-L::kMouthCornerS, 0.0, L::kMouthCornerS};
+    std::vector<double> breaks;
+    if (is_eye) breaks = {L::kEyeInnerS, L::kEyeOuterS};
+    if (is_mouth) breaks = {L::kMouthCornerS};
     positions[j] = RowPositions(surface.OutlineHalfWidth(y), breaks, spacing);
     for (double s : positions[j]) {
       const int eye_side = is_eye ? 0 : (y > L::kEyeY ? 1 : -1);
@@ -160,46 +193,60 @@ Grid BuildGrid(const FaceSurface& surface, double spacing) {
       }
     }
   }
-  // Zip each pair of rows into triangles, always taking the shorter new diagonal.
+  grid.mirror.assign(grid.coordinates.size(), -1);
+  for (size_t j = 0; j < rows.size(); ++j) {
+    const size_t n = positions[j].size();
+    for (size_t k = 0; k < n; ++k) {
+      grid.mirror[ids_below[j][k]] = ids_below[j][n - 1 - k];
+      grid.mirror[ids_above[j][k]] = ids_above[j][n - 1 - k];
+    }
+  }
+  // Zip each pair of rows, the right half (s >= 0, from the midline out) and its mirror image, so
+  // that the mesh is mirror-symmetric (s = 0 is a vertex of every row).
   for (size_t j = 0; j + 1 < rows.size(); ++j) {
-    const std::vector<int>& low = ids_above[j];
-    const std::vector<int>& up = ids_below[j + 1];
-    const std::vector<double>& low_s = positions[j];
-    const std::vector<double>& up_s = positions[j + 1];
-    const double dy = rows[j + 1] - rows[j];
-    size_t i = 0, k = 0;
-    while (i + 1 < low.size() || k + 1 < up.size()) {
-      bool advance_low;
-      if (i + 1 >= low.size()) {
-        advance_low = false;
-      } else if (k + 1 >= up.size()) {
-        advance_low = true;
-      } else {
-        const double d_low = std::hypot(low_s[i + 1] - up_s[k], dy);
-        const double d_up = std::hypot(up_s[k + 1] - low_s[i], dy);
-        advance_low = d_low <= d_up;
-      }
-      if (advance_low) {
-        grid.triangles.emplace_back(low[i], low[i + 1], up[k]);
-        ++i;
-      } else {
-        grid.triangles.emplace_back(low[i], up[k + 1], up[k]);
-        ++k;
-      }
+    for (const bool right : {true, false}) {
+      std::vector<int> low, up;
+      std::vector<double> low_s, up_s;
+      auto half = [&](const std::vector<int>& ids, const std::vector<double>& s, std::vector<int>* out_ids,
+                      std::vector<double>* out_s) {
+        const size_t middle = s.size() / 2;  // Index of s = 0.
+        if (right) {
+          for (size_t k = middle; k < s.size(); ++k) {
+            out_ids->push_back(ids[k]);
+            out_s->push_back(s[k]);
+          }
+        } else {
+          for (size_t k = middle + 1; k-- > 0;) {
+            out_ids->push_back(ids[k]);
+            out_s->push_back(-s[k]);
+          }
+        }
+      };
+      half(ids_above[j], positions[j], &low, &low_s);
+      half(ids_below[j + 1], positions[j + 1], &up, &up_s);
+      ZipRows(low, low_s, up, up_s, rows[j + 1] - rows[j], !right, &grid.triangles);
     }
   }
   return grid;
 }
 
-// Central-difference Jacobian of the surface, 3 by 2 (d/ds, d/dy).
-Eigen::Matrix<double, 3, 2> SurfaceJacobian(const FaceSurface& surface, const Eigen::Vector2d& q) {
-  constexpr double kDelta = 1e-4;
+// Forward-difference Jacobian of the surface at q, where it evaluates to `at`: 3 by 2 (d/ds,
+// d/dy). Accurate to ~1e-5 relative, plenty for a relaxation step.
+Eigen::Matrix<double, 3, 2> SurfaceJacobian(const FaceSurface& surface, const Eigen::Vector2d& q,
+                                            const Eigen::Vector3d& at) {
+  constexpr double kDelta = 1e-5;
   Eigen::Matrix<double, 3, 2> jacobian;
-  jacobian.col(0) = (surface.Evaluate(q.x() + kDelta, q.y()) - surface.Evaluate(q.x() - kDelta, q.y())) /
-                    (2 * kDelta);
-  jacobian.col(1) = (surface.Evaluate(q.x(), q.y() + kDelta) - surface.Evaluate(q.x(), q.y() - kDelta)) /
-                    (2 * kDelta);
+  jacobian.col(0) = (surface.Evaluate(q.x() + kDelta, q.y()) - at) / kDelta;
+  jacobian.col(1) = (surface.Evaluate(q.x(), q.y() + kDelta) - at) / kDelta;
   return jacobian;
+}
+
+// Unit normal of the surface at q by central differences (mirror-symmetric, unlike forward ones).
+Eigen::Vector3d SurfaceNormal(const FaceSurface& surface, const Eigen::Vector2d& q) {
+  constexpr double kDelta = 1e-5;
+  const Eigen::Vector3d ds = surface.Evaluate(q.x() + kDelta, q.y()) - surface.Evaluate(q.x() - kDelta, q.y());
+  const Eigen::Vector3d dy = surface.Evaluate(q.x(), q.y() + kDelta) - surface.Evaluate(q.x(), q.y() - kDelta);
+  return ds.cross(dy).normalized();
 }
 
 // Index of the vertex minimising `score` among those passing `keep`; -1 when none does.
@@ -476,14 +523,19 @@ FaceModel::FaceModel(const TemplateOptions& options) {
       for (int j : rings[i]) centroid += x.row(j).transpose();
       centroid /= static_cast<double>(rings[i].size());
       const Eigen::Vector2d qi = q.row(i).transpose();
-      const Eigen::Matrix<double, 3, 2> jacobian = SurfaceJacobian(surface_, qi);
+      const Eigen::Matrix<double, 3, 2> jacobian = SurfaceJacobian(surface_, qi, x.row(i).transpose());
       const Eigen::Vector2d step = (jacobian.transpose() * jacobian)
                                        .ldlt()
                                        .solve(jacobian.transpose() * (centroid - x.row(i).transpose()));
       // Half steps: the Jacobian is local and neighbours move too.
       next.row(i) = (qi + 0.5 * step).transpose();
     }
-    q = next;
+    // Keep the mirror symmetry exact (rounding in the neighbour sums would slowly break it).
+    for (int i = 0; i < n; ++i) {
+      const int m = grid.mirror[i];
+      q(i, 0) = 0.5 * (next(i, 0) - next(m, 0));
+      q(i, 1) = 0.5 * (next(i, 1) + next(m, 1));
+    }
     for (int i = 0; i < n; ++i) x.row(i) = surface_.Evaluate(q(i, 0), q(i, 1)).transpose();
   }
   surface_coordinates_ = q;
@@ -675,10 +727,8 @@ FaceModel::Eyeballs FaceModel::GenerateEyeballs(const FaceIdentity& identity) co
                               1.0 + 0.05 * c[kFaceDepth]);
   auto centre = [&](double s) {
     const Eigen::Vector2d q(s, L::kEyeCenterY);
-    const Eigen::Matrix<double, 3, 2> jacobian = SurfaceJacobian(surface_, q);
-    const Eigen::Vector3d normal = jacobian.col(0).cross(jacobian.col(1)).normalized();
     const Eigen::Vector3d rest = surface_.Evaluate(q.x(), q.y()) -
-                                 (L::kLidThickness + L::kEyeballRadius) * normal;
+                                 (L::kLidThickness + L::kEyeballRadius) * SurfaceNormal(surface_, q);
     return ((rest + Displacement(rest, q, 0, identity, {})).array() * scale.array()).matrix().eval();
   };
   Eyeballs eyeballs;

@@ -98,8 +98,9 @@ ExpressionWeights ExpressionsAlongRamps(const ExpressionRamps& ramps, double t);
 
 class FaceModel {
  public:
-  // Builds the template (a few hundred milliseconds at 40k vertices). Throws InputError when the
-  // options are invalid.
+  // Builds the template (about 0.4 s at 8k vertices, 1.9 s at 40k on one core: the relaxation
+  // evaluates the analytic surface a few times per vertex and iteration). Throws InputError when
+  // the options are invalid.
   explicit FaceModel(const TemplateOptions& options = {});
 
   // The neutral mean face: positions (mm), triangles, per-vertex UVs in [0, 1]^2 (a cylindrical

@@ -13,6 +13,8 @@ namespace facefit {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
+// Brightness factor of back faces in the photo (seen through openings, they are in shadow).
+constexpr double kInsideShade = 0.15;
 
 // Twice the signed area of (a, b, p), computed from the edge's vertices in a canonical order
 // (lower vertex id first) so that two triangles sharing the edge get exactly opposite values.
@@ -192,12 +194,14 @@ RangeScan ScanScene(const std::vector<SceneSurface>& scene, const ScannerOptions
         color += w[corner] * surface.mesh.colors.row(surface.mesh.triangles(f, corner)).transpose();
       }
     }
+    const Eigen::Vector3d ray = camera.RayDirection(pixel / camera.cols, pixel % camera.cols);
+    const double facing = -hits.normal.row(pixel).dot(ray.transpose());
+    // A back face is the inside of something (an open mouth, an eye socket): in shadow.
+    if (facing < 0.0) color *= kInsideShade;
     std::uint8_t* rgb = scan.photo.at(pixel % camera.cols, pixel / camera.cols);
     for (int channel = 0; channel < 3; ++channel) {
       rgb[channel] = static_cast<std::uint8_t>(std::lround(255.0 * std::clamp(color[channel], 0.0, 1.0)));
     }
-    const Eigen::Vector3d ray = camera.RayDirection(pixel / camera.cols, pixel % camera.cols);
-    const double facing = -hits.normal.row(pixel).dot(ray.transpose());
     if (facing < min_cos) {
       ++scan.grazing_dropped;
       continue;

@@ -125,7 +125,8 @@ struct RangeScan {
   // none). Size rows*cols.
   std::vector<double> exact_depth;
   // What a colour camera registered with the range camera sees: the surface colour at every hit
-  // (black where the ray hits nothing), unlit albedo. cols by rows, RGB.
+  // (black where the ray hits nothing, darkened on back faces seen through openings), unlit
+  // albedo. cols by rows, RGB.
   Image photo;
   // Pixel counts, for reports.
   int hit_pixels = 0;

@@ -83,13 +83,16 @@ Eigen::Vector3d SkinColor(const Eigen::Vector2d& surface_coordinates, const Skin
                       0.6 * GaussPair(s, y, eye, L::kEyeY - 2.0, 12, 1.2);
   color = Mix(color, skin.hair * 0.6, 0.5 * lash);
   color = Mix(color, color * 0.85, GaussPair(s, y, eye, 31, 11, 1.5));
-  // Lips (vermilion between y -40 and -60, fading at the corners), a darker mouth line.
-  const double lip_width = L::kMouthCornerS + 2.0;
-  const double upper = SmoothStep(-40.0, -42.0, y) * SmoothStep(-50.5, -49.5, y);
-  const double lower = SmoothStep(-49.5, -50.5, y) * SmoothStep(-60.5, -58.5, y);
-  const double lateral = 1.0 - SmoothStep(lip_width - 8.0, lip_width, as);
-  color = Mix(color, skin.lips, 0.9 * (upper + lower) * lateral);
-  color = Mix(color, skin.lips * 0.35, 0.8 * Gauss(s, y, 0, L::kMouthY, L::kMouthCornerS, 0.8));
+  // Lips: the vermilion between a Cupid's-bow upper border and a rounded lower border, both
+  // meeting the mouth line at the corners; a darker line where the lips meet.
+  const double t = std::min(1.0, as / (L::kMouthCornerS + 1.0));
+  const double upper_border = L::kMouthY + 9.0 * (1.0 - t * t) - 1.0 * std::exp(-(s * s) / 9.0);
+  const double lower_border = L::kMouthY - 9.5 * (1.0 - t * t);
+  const double upper = SmoothStep(upper_border + 0.6, upper_border - 0.6, y) * SmoothStep(L::kMouthY - 0.5, L::kMouthY + 0.5, y);
+  const double lower = SmoothStep(L::kMouthY + 0.5, L::kMouthY - 0.5, y) * SmoothStep(lower_border - 0.6, lower_border + 0.6, y);
+  const double inside = 1.0 - SmoothStep(L::kMouthCornerS - 1.0, L::kMouthCornerS + 1.5, as);
+  color = Mix(color, skin.lips, 0.9 * (upper + lower) * inside);
+  color = Mix(color, skin.lips * 0.35, 0.8 * inside * std::exp(-((y - L::kMouthY) * (y - L::kMouthY)) / 0.64));
   // Nostrils: dark under the nose tip beside the midline.
   color = Mix(color, skin.tone * 0.25, 0.9 * GaussPair(s, y, 7.5, -30, 3.5, 2.0));
   return color.cwiseMax(0.0).cwiseMin(1.0);

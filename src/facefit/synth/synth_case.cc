@@ -32,9 +32,9 @@ constexpr double kSkinFaceWidth = 139.0;
 // A template vertex counts as measured when the valid face point of its pixel lies within
 // kVisibleDepthSlack + kVisibleDepthPixels pixel footprints of it in depth (mm): enough for
 // the half-pixel offset between its ray and the pixel centre's on a surface seen at up to ~75
-// degrees, much less than the depth step of an occluding nose or lid.
+// degrees (0.7 px * tan 75 = 2.6 px), much less than the depth step of an occluding nose or lid.
 constexpr double kVisibleDepthSlack = 1.0;
-constexpr double kVisibleDepthPixels = 4.0;
+constexpr double kVisibleDepthPixels = 3.0;
 
 double MillimetresPerUnit(const std::string& unit) {
   if (unit == "mm") return 1.0;
@@ -159,6 +159,10 @@ FaceScene MeshFaceScene(const Mesh& mesh, const MeshFrameOptions& frame, FaceCol
                   std::to_string(mesh.num_vertices()) + " vertices, " +
                       std::to_string(mesh.num_triangles()) + " triangles");
   }
+  // All triangles degenerate (collinear or coincident points) leave no surface to scan or frame.
+  if (!(FaceAreas(mesh.positions, mesh.triangles).sum() > 0.0)) {
+    ThrowExpected("face mesh", "triangles of non-zero total area", "only degenerate triangles");
+  }
   FaceScene scene;
   scene.face = mesh;
   scene.skin = skin;
@@ -193,6 +197,10 @@ FaceScene MeshFaceScene(const Mesh& mesh, const MeshFrameOptions& frame, FaceCol
   canonical_mesh.positions = canonical;
   canonical_mesh.triangles = mesh.triangles;
   scene.measures = MeasureFace(canonical_mesh);
+  if (!(scene.measures.width > 0.0)) {
+    ThrowExpected("face mesh", "a face with a non-zero width across its frame's x axis",
+                  "width " + std::to_string(scene.measures.width));
+  }
   const int n = mesh.num_vertices();
   if (color_mode == FaceColorMode::kSkin) {
     Eigen::Index tip;
@@ -253,8 +261,7 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
   const Mesh& face = scene.face;
   CHECK_EQ(scene.color_coordinates.rows(), face.num_vertices());
   const Points canonical = scene.canonical_from_face.Apply(face.positions);
-  const Eigen::Vector3d centre =
-      0.5 * (canonical.colwise().minCoeff() + canonical.colwise().maxCoeff()).transpose();
+  const Eigen::Vector3d& centre = scene.measures.center;
 
   // Pose: the head turned about its centre, the front of the face distance_mm from the camera.
   Random pose_random(seed, kPoseStream);
@@ -388,6 +395,8 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
   return result;
 }
 
+void SynthFaceOptions::Check() const { CheckExpressionWeights(expression, "SynthFaceOptions.expression"); }
+
 FaceIdentity SynthIdentity(const SynthFaceOptions& face, std::uint64_t seed) {
   return face.mean_identity ? FaceIdentity::Mean() : RandomIdentity(seed);
 }
@@ -399,6 +408,7 @@ SkinParameters SynthSkin(std::uint64_t seed) {
 
 ScanCase MakeSynthScanCase(const FaceModel& model, const SynthFaceOptions& face,
                            const CaseOptions& options, std::uint64_t seed) {
+  face.Check();
   const FaceScene scene = SynthFaceScene(model, SynthIdentity(face, seed), face.expression, face.color,
                                          SynthSkin(seed), face.eyeballs);
   return MakeScanCase(scene, options, seed);

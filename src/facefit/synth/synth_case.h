@@ -20,7 +20,7 @@
 //   ground_truth.json        scale, rotation (3x3 row-major), translation of scan_from_template,
 //                            unit, and the true landmark positions when the face has landmarks
 //   ground_truth_visible.txt per template vertex: 1 when the scan measured it (its pixel holds a
-//                            valid face point within 1 mm + 4 pixel footprints in depth), else 0
+//                            valid face point within 1 mm + 3 pixel footprints in depth), else 0
 //   ground_truth_texture.png the true texture in the face's UV layout, when there is one
 //   case.json                every parameter and the counts of what was scanned
 // The same inputs and seed give the same bytes.
@@ -158,6 +158,9 @@ struct SynthFaceOptions {
   FaceColorMode color = FaceColorMode::kSkin;
   // Eyeballs behind the eye openings. Default true.
   bool eyeballs = true;
+
+  // Throws InputError naming the expression when a weight is unknown or out of range.
+  void Check() const;
 };
 
 // The identity and skin a seed gives (RandomIdentity(seed) unless mean_identity; RandomSkin

@@ -117,6 +117,30 @@ TEST_P(ShellSystemTest, RefactorisingWithNewCoefficientsEqualsAFreshSystem) {
   EXPECT_LT((reused.Solve(t) - fresh.Solve(t)).norm(), kRounding * fresh.Solve(t).norm());
 }
 
+TEST_P(ShellSystemTest, LowRankUpdateOfTheFactorEqualsARefactorisation) {
+  // A fit iteration changes a few pair weights; CHOLMOD then updates/downdates the factor.
+  const Mesh mesh = BumpyGrid(14, 8.0);
+  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.7);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  ShellSystem updated(ops, options);
+  Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.6, 7);
+  updated.Factorize(5.0, 2.0, 2.0, w);
+  for (int i : {3, 17, 40, 41, 100}) w[i] = 1.0 - w[i];  // Accept some pairs, reject others.
+  w[60] = 0.3;  // An IRLS-like fractional weight.
+  updated.Factorize(5.0, 2.0, 2.0, w);
+  EXPECT_EQ(updated.num_factorizations(), 1);
+  EXPECT_EQ(updated.num_updates(), 1);
+  ShellSystem fresh(ops, options);
+  fresh.Factorize(5.0, 2.0, 2.0, w);
+  // Updates and downdates are backward stable; on this system they agree with a fresh factor to
+  // ~1e-13.
+  constexpr double kUpdateTolerance = 1e-10;
+  const Eigen::MatrixXd expected = fresh.Solve(t);
+  EXPECT_LT((updated.Solve(t) - expected).norm(), kUpdateTolerance * expected.norm());
+}
+
 TEST_P(ShellSystemTest, AConstantTargetIsReachedExactly) {
   // Translations cost no shell energy, so matching every vertex to the same offset is exact.
   const Mesh sphere = testing::MakeSphere(10, 16, 2.0);
