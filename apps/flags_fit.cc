@@ -12,7 +12,8 @@ DEFINE_string(energy, "paper",
               "Shell energy. Options are: paper|variational (paper: eq. 5, ||(-ks L + kb L^2) "
               "d||^2 + fit; variational: membrane ks d'(-C)d + thin plate kb d'CM^-1Cd + fit).");
 DEFINE_string(solver, "closed_form",
-              "Who minimises each iteration's energy. Options are: closed_form|ceres.");
+              "Solver of the shell fit's iterations and of the alignment's similarity steps "
+              "(shared with flags_sicp.cc). Options are: closed_form|ceres.");
 DEFINE_string(shell_linear_solver, "cholmod",
               "Closed-form backend. Options are: cholmod|ldlt|cg (cholmod: supernodal, updated "
               "in place when few pair weights change; ldlt: Eigen SimplicialLDLT; cg: conjugate "

@@ -17,19 +17,32 @@
 //
 // Only ks, kb, kc and W change between solves; the sparsity pattern of K never does. So the
 // three fixed products are formed once on one merged pattern, the symbolic factorisation is done
-// once, and every Factorize() only refills values and refactorises numerically. Each Solve()
-// handles all k right-hand-side columns with that one factorisation.
+// once, and every Factorize() only refills values and refactorises numerically -- or, when only
+// a few weights changed since the last factorisation with the same coefficients (a fit iteration
+// typically flips 0-60 of 7-9k pairs), updates the CHOLMOD factor in place by rank-one
+// updates/downdates, exact and ~30x cheaper. Each Solve() handles all k right-hand-side columns
+// with one factorisation.
 //
-// Normalised unit (why the coefficients mean the same for any scan unit and template
-// resolution): the operators are computed on the rest positions divided by their mean edge
-// length h, i.e. a template with unit mean edge length (the unit of method.md section 8's
-// prototype, whose measurements the default schedule comes from). C is scale invariant; M is the
-// area in that unit. Displacements, targets and energies stay in the caller's units (the energy
-// is quadratic in them), so scaling the scan by s scales the solution by s and leaves
-// ks, kb, kc meaning the same. Because the unit is the edge length, a coefficient weighs a
-// vertex's ring against its own fit term identically on a coarse and a fine template (per-vertex
-// stencil invariance); it does not make the physical stiffness per millimetre identical across
-// resolutions.
+// Normalised unit (why ks, kb, kc mean the same for any scan unit and template resolution):
+// the operators are dimensionless. C is scale invariant. The mass M, and so L = M^-1 C, comes in
+// one of two normalisations (ShellNormalization):
+//   kLocalEdgeLength (default): M_ii = -C_ii / 4, the area of vertex i measured in units of its
+//     own edge length (for a regular vertex of unit edge length, equilateral or square, this is
+//     exactly its Voronoi area). Every vertex's stencil then looks like a unit-edge vertex's,
+//     whatever the local density, and L has O(1) entries everywhere.
+//   kMeanEdgeLength: the lumped Voronoi (or barycentric) mass of the template scaled to unit mean
+//     edge length, the unit of method.md section 8's prototype. Identical to kLocalEdgeLength on a
+//     uniform template (MeshMonk's: vertex areas within 13x), but on a graded one (ICT-FaceKit:
+//     areas spanning 1300x, slivers at the mouth corners) L reaches 4.4e3 and the paper matrix,
+//     an order-8 operator, reaches condition ~1e17: a double-precision factorisation then returns
+//     a solution 9% from the true minimiser (13% between CHOLMOD and LDLT), where a QR solve of
+//     the same least-squares problem (3.9 s) and the local normalisation (<1e-10 between
+//     backends) do not. So the default is local; mean_edge stays for comparison.
+// Displacements, targets and energies stay in the caller's units (the energy is quadratic in
+// them), so scaling the scan by s scales the solution by s. The unit being an edge length, a
+// coefficient weighs a vertex's ring against its own fit term the same way on a coarse and on a
+// fine template (per-vertex stencil invariance); it does not make the physical stiffness per
+// millimetre the same across resolutions.
 
 #include <Eigen/Core>
 #include <Eigen/Sparse>
@@ -47,7 +60,9 @@ enum class ShellEnergy {
 };
 
 enum class ShellLinearSolver {
-  kCholmodSupernodal,  // CHOLMOD supernodal LLT (Eigen CholmodSupport).
+  // CHOLMOD: supernodal numeric factorisation, kept as LDL' so that cholmod_updown can modify
+  // it (CHOLMOD's C API on Eigen's viewAsCholmod views: Eigen's wrapper hides the factor).
+  kCholmodSupernodal,
   kSimplicialLdlt,     // Eigen SimplicialLDLT.
   kConjugateGradient,  // Eigen ConjugateGradient, Jacobi preconditioner, warm-started.
 };
@@ -61,14 +76,9 @@ ShellLinearSolver ParseShellLinearSolver(const std::string& name, const std::str
 
 // How the operators are made unit-free (see the file comment).
 enum class ShellNormalization {
-  // M_ii = -C_ii / 4: each vertex's area measured in units of its own edge length (exactly the
-  // Voronoi area of a regular vertex of unit edge length, valence 6 equilateral or valence 4
-  // square). L = M^-1 C then has O(1) entries everywhere, so K stays well conditioned on
-  // templates whose density varies (ICT: vertex areas spanning 1300x).
+  // M_ii = -C_ii / 4 (see the file comment). Well conditioned on any template.
   kLocalEdgeLength,
-  // The lumped mass (massmatrix.h) of the template scaled to unit mean edge length: method.md
-  // section 8's prototype. On a non-uniform template the paper matrix becomes an order-8
-  // operator with condition ~1e17 (ICT) and a double-precision factorisation loses the solution.
+  // Lumped mass of the template scaled to unit mean edge length (see the file comment).
   kMeanEdgeLength,
 };
 

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -32,7 +33,7 @@ struct Outcome {
   std::string output;  // stdout and stderr.
 };
 
-Outcome Run(const std::string& arguments) {
+Outcome RunFacefit(const std::string& arguments) {
   Outcome outcome;
   outcome.exit_code = testing::RunCommand(FacefitBinary() + " " + arguments, &outcome.output);
   return outcome;
@@ -54,7 +55,7 @@ void ExpectRefused(const Outcome& outcome, const std::string& subject) {
 
 // true when `facefit help` lists `command`.
 bool HasCommand(const std::string& command) {
-  static const std::string help = Run("help").output;
+  static const std::string help = RunFacefit("help").output;
   return help.find("\n  " + command + " ") != std::string::npos;
 }
 
@@ -101,22 +102,22 @@ std::string PathUnderARegularFile(const std::string& dir) {
 
 TEST(BadInput, OutOfRangeScannerFlagIsRefused) {
   const std::string dir = testing::MakeTempDir("bad_input");
-  ExpectRefused(Run("synth-scan --out_dir=" + dir + "/o --scanner_rows=1"), "rows");
-  ExpectRefused(Run("synth-scan --out_dir=" + dir + "/o --noise_sigma=nan"), "noise_sigma");
-  ExpectRefused(Run("synth-scan --out_dir=" + dir + "/o --hole_count=-3"), "hole_count");
+  ExpectRefused(RunFacefit("synth-scan --out_dir=" + dir + "/o --scanner_rows=1"), "rows");
+  ExpectRefused(RunFacefit("synth-scan --out_dir=" + dir + "/o --noise_sigma=nan"), "noise_sigma");
+  ExpectRefused(RunFacefit("synth-scan --out_dir=" + dir + "/o --hole_count=-3"), "hole_count");
   EXPECT_FALSE(fs::exists(dir + "/o/scan.ply"));
 }
 
 TEST(BadInput, UnknownEnumValueIsRefused) {
   const std::string dir = testing::MakeTempDir("bad_input");
-  ExpectRefused(Run("synth-scan --out_dir=" + dir + "/o --format=stl"), "--format");
-  ExpectRefused(Run("synth-scan --out_dir=" + dir + "/o --unit=furlong"), "unit");
+  ExpectRefused(RunFacefit("synth-scan --out_dir=" + dir + "/o --format=stl"), "--format");
+  ExpectRefused(RunFacefit("synth-scan --out_dir=" + dir + "/o --unit=furlong"), "unit");
 }
 
 TEST(BadInput, MissingRequiredFlagIsRefused) {
-  ExpectRefused(Run("synth-scan"), "--out_dir");
-  ExpectRefused(Run("synth-template"), "--out_mesh");
-  ExpectRefused(Run("report"), "--run_dir");
+  ExpectRefused(RunFacefit("synth-scan"), "--out_dir");
+  ExpectRefused(RunFacefit("synth-template"), "--out_mesh");
+  ExpectRefused(RunFacefit("report"), "--run_dir");
 }
 
 // --- Outputs -------------------------------------------------------------------------------
@@ -124,8 +125,8 @@ TEST(BadInput, MissingRequiredFlagIsRefused) {
 TEST(BadInput, UnwritableOutputDirectoryIsRefused) {
   const std::string dir = testing::MakeTempDir("bad_input");
   const std::string out = PathUnderARegularFile(dir);
-  ExpectRefused(Run("synth-scan --out_dir=" + out), out);
-  ExpectRefused(Run("synth-template --resolution=500 --out_mesh=" + out + "/t.obj"), "a_file");
+  ExpectRefused(RunFacefit("synth-scan --out_dir=" + out), out);
+  ExpectRefused(RunFacefit("synth-template --resolution=500 --out_mesh=" + out + "/t.obj"), "a_file");
 }
 
 TEST(BadInput, OutputOverAnInputIsRefused) {
@@ -133,7 +134,7 @@ TEST(BadInput, OutputOverAnInputIsRefused) {
   Mesh face = testing::MakeSphere(12, 16, 80.0);
   const std::string mesh = WriteTestMesh(dir, "scan.ply", face);
   const auto size_before = fs::file_size(mesh);
-  ExpectRefused(Run("scan-mesh --mesh=" + mesh + " --out_dir=" + dir), "input");
+  ExpectRefused(RunFacefit("scan-mesh --mesh=" + mesh + " --out_dir=" + dir), "input");
   EXPECT_EQ(fs::file_size(mesh), size_before) << "the input was modified";
 }
 
@@ -142,7 +143,7 @@ TEST(BadInput, OutputOverAnInputIsRefused) {
 TEST(BadInput, DegenerateMeshToScanIsRefused) {
   const std::string dir = testing::MakeTempDir("bad_input");
   const std::string mesh = WriteTestMesh(dir, "collinear.obj", CollinearMesh());
-  ExpectRefused(Run("scan-mesh --mesh=" + mesh + " --out_dir=" + dir + "/o"), "degenerate");
+  ExpectRefused(RunFacefit("scan-mesh --mesh=" + mesh + " --out_dir=" + dir + "/o"), "degenerate");
 }
 
 TEST(BadInput, TruncatedMeshIsRefusedWithItsName) {
@@ -155,8 +156,210 @@ TEST(BadInput, TruncatedMeshIsRefusedWithItsName) {
   }
   const std::string truncated = (fs::path(dir) / "truncated.ply").string();
   std::ofstream(truncated, std::ios::binary) << bytes.substr(0, bytes.size() * 2 / 3);
-  ExpectRefused(Run("info " + truncated), "truncated.ply");
-  ExpectRefused(Run("scan-mesh --mesh=" + truncated + " --out_dir=" + dir + "/o"), "truncated.ply");
+  ExpectRefused(RunFacefit("info " + truncated), "truncated.ply");
+  ExpectRefused(RunFacefit("scan-mesh --mesh=" + truncated + " --out_dir=" + dir + "/o"), "truncated.ply");
+}
+
+// --- align and fit ---------------------------------------------------------------------------
+
+// An open, curved patch (a stand-in face) over [0, size]^2: no symmetry a similarity could slide
+// along, so alignment and fit have one right answer.
+Mesh CurvedPatch(int cells, double size) {
+  Mesh mesh = testing::MakeGrid(cells, cells, size, size);
+  for (int i = 0; i < mesh.num_vertices(); ++i) {
+    const double x = mesh.positions(i, 0) / size, y = mesh.positions(i, 1) / size;
+    mesh.positions(i, 2) =
+        size * (0.15 * std::cos(2 * M_PI * x) * std::cos(M_PI * y) + 0.1 * std::sin(M_PI * x));
+  }
+  return mesh;
+}
+
+Mesh Scaled(Mesh mesh, double factor) {
+  mesh.positions *= factor;
+  return mesh;
+}
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+// A template and a scan of the same curved patch (the scan denser), in millimetre-like units.
+class AlignFitBadInput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = testing::MakeTempDir("bad_input_fit");
+    template_ = WriteTestMesh(dir_, "template.obj", CurvedPatch(12, 100.0));
+    scan_ = WriteTestMesh(dir_, "scan.ply", CurvedPatch(30, 100.0));
+    identity_ = (fs::path(dir_) / "identity.json").string();
+    WriteSim3Json(identity_, Sim3::Identity());
+  }
+  std::string Path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+  std::string FitArguments(const std::string& scan, const std::string& out) const {
+    return "fit --template=" + template_ + " --scan=" + scan + " --out_mesh=" + out;
+  }
+
+  std::string dir_, template_, scan_, identity_;
+};
+
+// The fixture itself fits: every refusal below is about the one thing each test changes.
+TEST_F(AlignFitBadInput, CleanPairAlignsAndFits) {
+  REQUIRE_COMMAND("fit");
+  const Outcome outcome = RunFacefit(FitArguments(scan_, Path("fitted.ply")) +
+                              " --out_metrics=" + Path("metrics.json"));
+  ASSERT_EQ(outcome.exit_code, 0) << outcome.output;
+  EXPECT_EQ(ReadMesh(Path("fitted.ply")).num_vertices(), ReadMesh(template_).num_vertices());
+}
+
+TEST_F(AlignFitBadInput, ScanWithoutOverlapIsRefusedOrFlagged) {
+  REQUIRE_COMMAND("fit");
+  Mesh far = CurvedPatch(30, 100.0);
+  far.positions.col(0).array() += 1e4;  // 100 patch widths away; the given pose keeps it there.
+  const std::string scan = WriteTestMesh(dir_, "far.ply", far);
+  const Outcome outcome = RunFacefit(FitArguments(scan, Path("fitted.ply")) + " --transform=" + identity_);
+  ExpectRefused(outcome, "pair");
+  EXPECT_FALSE(fs::exists(Path("fitted.ply")));
+}
+
+// Units are unknown: a scan 1e6 times larger is a valid input with a sound answer, the same fit
+// scaled by 1e6 (alignment scale and RMS).
+TEST_F(AlignFitBadInput, ScanMillionTimesLargerGivesTheScaledFit) {
+  REQUIRE_COMMAND("fit");
+  constexpr double kFactor = 1e6;
+  // Two independent alignments of the same shapes agree on the scale to far better than this.
+  constexpr double kRelativeTolerance = 1e-3;
+  const std::string big = WriteTestMesh(dir_, "big.ply", Scaled(CurvedPatch(30, 100.0), kFactor));
+  const Outcome small_fit = RunFacefit(FitArguments(scan_, Path("small.ply")) +
+                                " --out_metrics=" + Path("small.json"));
+  const Outcome big_fit = RunFacefit(FitArguments(big, Path("big_fit.ply")) +
+                              " --out_metrics=" + Path("big.json"));
+  ASSERT_EQ(small_fit.exit_code, 0) << small_fit.output;
+  ASSERT_EQ(big_fit.exit_code, 0) << big_fit.output;
+  const nlohmann::json small = ReadJson(Path("small.json")), large = ReadJson(Path("big.json"));
+  const double small_scale = small["alignment"]["scan_from_template"]["scale"].get<double>();
+  const double big_scale = large["alignment"]["scan_from_template"]["scale"].get<double>();
+  EXPECT_NEAR(big_scale / small_scale / kFactor, 1.0, kRelativeTolerance);
+  EXPECT_NEAR(large["rms"].get<double>() / small["rms"].get<double>() / kFactor, 1.0, 0.05)
+      << "the fit's RMS should scale with the scan (5%: the fit is iterative)";
+  const Mesh fitted = ReadMesh(Path("big_fit.ply"));
+  EXPECT_TRUE(fitted.positions.allFinite());
+}
+
+// A valid mesh that cannot hold a face: refused, or fitted with converged: false and a warning.
+TEST_F(AlignFitBadInput, ScanOfOneTriangleIsRefusedOrFlagged) {
+  REQUIRE_COMMAND("align");
+  const std::string scan = WriteTestMesh(dir_, "triangle.ply", OneTriangle(100.0));
+  const Outcome align = RunFacefit("align --template=" + template_ + " --scan=" + scan +
+                            " --out_transform=" + Path("align.json"));
+  if (align.exit_code == 2) {
+    ExpectRefused(align, "scan");
+  } else {
+    ASSERT_EQ(align.exit_code, 0) << align.output;
+    const nlohmann::json json = ReadJson(Path("align.json"));
+    EXPECT_FALSE(json["converged"].get<bool>()) << json.dump(2);
+    EXPECT_FALSE(json["warning"].get<std::string>().empty()) << json.dump(2);
+    EXPECT_NE(align.output.find("WARNING"), std::string::npos) << align.output;
+  }
+  REQUIRE_COMMAND("fit");
+  const Outcome fit = RunFacefit(FitArguments(scan, Path("fitted.ply")) + " --out_metrics=" +
+                          Path("metrics.json"));
+  if (fit.exit_code == 2) {
+    ExpectRefused(fit, "scan");
+  } else {
+    ASSERT_EQ(fit.exit_code, 0) << fit.output;
+    const nlohmann::json json = ReadJson(Path("metrics.json"));
+    EXPECT_FALSE(json["alignment"]["converged"].get<bool>()) << json.dump(2);
+    EXPECT_NE(fit.output.find("warning"), std::string::npos) << fit.output;
+  }
+}
+
+TEST_F(AlignFitBadInput, CollinearTemplateIsRefused) {
+  REQUIRE_COMMAND("align");
+  const std::string line = WriteTestMesh(dir_, "line.obj", CollinearMesh());
+  ExpectRefused(RunFacefit("align --template=" + line + " --scan=" + scan_), "degenerate");
+  REQUIRE_COMMAND("fit");
+  ExpectRefused(RunFacefit("fit --template=" + line + " --scan=" + scan_ + " --out_mesh=" +
+                    Path("fitted.ply")),
+                "degenerate");
+  ExpectRefused(RunFacefit("fit --template=" + line + " --scan=" + scan_ + " --transform=" + identity_ +
+                    " --out_mesh=" + Path("fitted.ply")),
+                "degenerate");
+  EXPECT_FALSE(fs::exists(Path("fitted.ply")));
+}
+
+TEST_F(AlignFitBadInput, ContradictoryScheduleFlagsAreRefused) {
+  REQUIRE_COMMAND("fit");
+  ExpectRefused(RunFacefit(FitArguments(scan_, Path("f.ply")) + " --ks_start=10 --ks_end=20"), "ks_end");
+  ExpectRefused(RunFacefit(FitArguments(scan_, Path("f.ply")) + " --kb_start=1 --kb_end=5"), "kb_end");
+  ExpectRefused(RunFacefit(FitArguments(scan_, Path("f.ply")) + " --scale_bounds=2,0.5"), "scale");
+  EXPECT_FALSE(fs::exists(Path("f.ply")));
+}
+
+TEST_F(AlignFitBadInput, OutOfRangeFlagsAreRefused) {
+  REQUIRE_COMMAND("fit");
+  const std::string fit = FitArguments(scan_, Path("f.ply"));
+  ExpectRefused(RunFacefit(fit + " --stages=0"), "stages");
+  ExpectRefused(RunFacefit(fit + " --kc=-1"), "kc");
+  ExpectRefused(RunFacefit(fit + " --fit_reject_normal_angle_deg=200"), "normal_angle");
+  ExpectRefused(RunFacefit(fit + " --fit_max_distance=nan"), "max_distance");
+  ExpectRefused(RunFacefit(fit + " --trim_fraction=1.5"), "trim_fraction");
+  ExpectRefused(RunFacefit(fit + " --solver=gauss_seidel"), "solver");
+  ExpectRefused(RunFacefit(fit + " --max_iterations=0"), "max_iterations");
+  EXPECT_FALSE(fs::exists(Path("f.ply")));
+}
+
+TEST_F(AlignFitBadInput, UnwritableOutputsAreRefused) {
+  REQUIRE_COMMAND("fit");
+  const std::string out = PathUnderARegularFile(dir_);
+  ExpectRefused(RunFacefit(FitArguments(scan_, out + "/fitted.ply")), "a_file");
+  ExpectRefused(RunFacefit(FitArguments(scan_, Path("fitted.stl"))), "fitted.stl");
+  REQUIRE_COMMAND("align");
+  ExpectRefused(RunFacefit("align --template=" + template_ + " --scan=" + scan_ +
+                    " --out_transform=" + out + "/align.json"),
+                "a_file");
+}
+
+TEST_F(AlignFitBadInput, OutputOverAnInputIsRefused) {
+  REQUIRE_COMMAND("fit");
+  const auto scan_size = fs::file_size(scan_), template_size = fs::file_size(template_);
+  ExpectRefused(RunFacefit(FitArguments(scan_, scan_)), "input");
+  ExpectRefused(RunFacefit(FitArguments(scan_, template_)), "input");
+  ExpectRefused(RunFacefit(FitArguments(scan_, Path("f.ply")) + " --out_metrics=" + template_), "input");
+  REQUIRE_COMMAND("align");
+  ExpectRefused(RunFacefit("align --template=" + template_ + " --scan=" + scan_ + " --out_mesh=" + scan_),
+                "input");
+  EXPECT_EQ(fs::file_size(scan_), scan_size);
+  EXPECT_EQ(fs::file_size(template_), template_size);
+}
+
+TEST_F(AlignFitBadInput, BadTransformFileIsRefusedWithItsName) {
+  REQUIRE_COMMAND("fit");
+  const std::string reflection = Path("reflection.json");
+  std::ofstream(reflection) << R"({"scale": 1, "rotation": [[-1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                                    "translation": [0, 0, 0]})";
+  ExpectRefused(RunFacefit(FitArguments(scan_, Path("f.ply")) + " --transform=" + reflection),
+                "reflection.json");
+  ExpectRefused(RunFacefit(FitArguments(scan_, Path("f.ply")) + " --transform=" + Path("missing.json")),
+                "missing.json");
+}
+
+// --- report --------------------------------------------------------------------------------
+
+// A run directory whose fitted mesh is not the template's topology, or whose landmark files
+// disagree, is refused rather than reported.
+TEST(BadInput, ReportRefusesMeshesThatAreNotTheTemplates) {
+  const std::string dir = testing::MakeTempDir("bad_input_report");
+  WriteTestMesh(dir, "template.obj", CurvedPatch(12, 100.0));
+  WriteTestMesh(dir, "scan.ply", CurvedPatch(30, 100.0));
+  WriteTestMesh(dir, "fitted.ply", OneTriangle(100.0));
+  ExpectRefused(RunFacefit("report --run_dir=" + dir), "fitted");
+  WriteTestMesh(dir, "fitted.ply", CurvedPatch(12, 100.0));
+  WriteTestMesh(dir, "ground_truth.ply", OneTriangle(100.0));
+  ExpectRefused(RunFacefit("report --run_dir=" + dir), "ground_truth");
+  fs::remove(fs::path(dir) / "ground_truth.ply");
+  std::ofstream(fs::path(dir) / "template_landmarks.csv") << "1,2,3\n4,5,6\n7,8,9\n";
+  std::ofstream(fs::path(dir) / "scan_landmarks.csv") << "1,2,3\n4,5,6\n";
+  ExpectRefused(RunFacefit("report --run_dir=" + dir), "landmarks");
 }
 
 // --- Killed mid-write ------------------------------------------------------------------------

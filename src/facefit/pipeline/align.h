@@ -62,15 +62,17 @@ struct SicpOptions {
   SicpSolver solver = SicpSolver::kClosedForm;
   // Residual of every pair. Default kPointToPlane.
   SicpResidual residual = SicpResidual::kPointToPlane;
-  // Robust loss (a name of solvers/ceres/loss_registry.h). Default "cauchy".
-  std::string loss = "cauchy";
-  // Where the loss bends, as a fraction of the template size h (> 0). Default 0.02 (about 1.6 mm
-  // on an 80 mm-radius face).
-  double loss_scale = 0.02;
+  // Robust loss (a name of solvers/ceres/loss_registry.h). Default "huber".
+  std::string loss = "huber";
+  // Where the loss bends, as a fraction of the template size h (> 0). Default 0.05 (3 mm on a
+  // face of 60 mm RMS radius): the plain least squares of pairs that survived the rejection
+  // rules, made robust only to the gross errors those rules let through.
+  double loss_scale = 0.05;
   // Most SICP iterations of the final stage, >= 1. Default 50.
   int max_iterations = 50;
-  // Stop when |rms_k - rms_{k-1}| / rms_{k-1} < tolerance, rms_k being the RMS pair distance
-  // (accepted pairs, scan units) found at iteration k. >= 0. Default 1e-4.
+  // Stop when |rms_k - rms_j| / rms_j < tolerance for j = k-1 or j = k-2, rms_k being the RMS
+  // pair distance (accepted pairs, scan units) found at iteration k; j = k-2 ends the two-state
+  // cycles of a pair switching in and out of a rejection rule. >= 0. Default 1e-4.
   double tolerance = 1e-4;
   // Scale bounds relative to the starting scale s_start (ICPBS): the scale stays in
   // [min_scale_ratio, max_scale_ratio] * s_start. 0 < min <= 1 <= max. Default 0.5, 2.
@@ -92,8 +94,8 @@ struct SicpOptions {
   // pairs), which keeps the template from shrinking into part of the face. Default true.
   bool symmetric = true;
   // Template vertices used per iteration (and scan vertices for symmetric pairs), drawn once with
-  // `seed`; 0 uses all of them. >= 0. Default 2000.
-  int sample = 2000;
+  // `seed`; 0 uses all of them. >= 0. Default 1000.
+  int sample = 1000;
   // Seed of the vertex samples. Default 1.
   std::uint64_t seed = 1;
 

@@ -8,6 +8,7 @@
 
 #include "facefit/mesh/normals.h"
 #include "facefit/mesh/topology.h"
+#include "facefit/pipeline/anderson.h"
 #include "facefit/pipeline/shell_irls.h"
 #include "facefit/util/errors.h"
 #include "solvers/ceres/loss_registry.h"
@@ -75,6 +76,10 @@ void ShellFitOptions::Check() const {
     ThrowExpected("ShellFitOptions::irls_iterations", "an integer >= 1",
                   std::to_string(irls_iterations));
   }
+  if (anderson_depth < 0 || anderson_depth > 50) {
+    ThrowExpected("ShellFitOptions::anderson_depth", "an integer in [0, 50] (0 disables)",
+                  std::to_string(anderson_depth));
+  }
   if (!IsNonNegativeFinite(irls_tolerance)) {
     ThrowExpected("ShellFitOptions::irls_tolerance", ">= 0", std::to_string(irls_tolerance));
   }
@@ -94,6 +99,14 @@ FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template
   aligned_.positions = scan_from_template.Apply(template_.positions);
   if (aligned_.has_normals()) aligned_.normals = scan_from_template.Rotate(template_.normals);
   template_size_ = RmsRadius(aligned_.positions);
+  // Collinear or coincident vertices span no surface, and the shell operators would divide by
+  // zero areas. The bound is relative to the template's squared size, so it holds in any unit.
+  constexpr double kMinAreaOverSquaredSize = 1e-9;
+  if (!(FaceAreas(aligned_.positions, aligned_.triangles).sum() >
+        kMinAreaOverSquaredSize * template_size_ * template_size_)) {
+    ThrowExpected("template", "triangles spanning a surface",
+                  "only degenerate (zero-area) triangles, e.g. all vertices on one line");
+  }
   template_boundary_ = BoundaryVertexFlags(template_.triangles, template_.num_vertices());
   system_ = std::make_shared<ShellSystem>(
       ComputeShellOperators(aligned_.positions, aligned_.triangles, options_.operators),
@@ -150,16 +163,31 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
                                     CeresName(options_.ceres.trust_region) + ")";
   result.shell_system = system_;
 
-  auto find_pairs = [&]() {
+  auto find_pairs = [&](const Points& displacements) {
     const Stopwatch pair_stopwatch;
-    const Points positions = rest + d;
+    const Points positions = rest + displacements;
     Pairs pairs = FindPairs(positions, VertexNormals(positions, aligned_.triangles),
                             template_boundary_, scan, pair_options);
     result.pair_seconds += pair_stopwatch.Seconds();
     return pairs;
   };
+  // The closest-point energy the iteration decreases: shell(d) + fit with the pairs found from d.
+  struct Objective {
+    double shell = 0.0, fit = 0.0;
+    double total() const { return shell + fit; }
+  };
+  auto objective = [&](const Points& displacements, const Pairs& pairs,
+                       const StageCoefficients& k) {
+    Objective e;
+    e.shell = system_->ShellEnergyAt(displacements, k.ks, k.kb);
+    e.fit = RobustFitEnergy(displacements, pairs.target - rest, pairs.weight, k.kc, loss.get());
+    return e;
+  };
+  auto flatten = [](const Points& points) {
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(points.data(), points.size()));
+  };
 
-  Pairs pairs = find_pairs();
+  Pairs pairs = find_pairs(d);
   result.initial_distance = pairs.distance;
   result.initial_rms = pairs.AcceptedRms();
   result.initial_accepted_fraction = static_cast<double>(pairs.NumAccepted()) / n;
@@ -176,19 +204,26 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
     if (!closed_form && options_.shell.energy == ShellEnergy::kPaper) {
       paper_operator = system_->PaperOperator(coefficients.ks, coefficients.kb);
     }
+    // The coefficients define a new fixed-point map: the old secants do not apply.
+    std::unique_ptr<AndersonAccelerator> anderson;
+    if (options_.anderson_depth > 0) {
+      anderson = std::make_unique<AndersonAccelerator>(options_.anderson_depth);
+    }
+    Objective energy = objective(d, pairs, coefficients);
     for (int iteration = 0; iteration < coefficients.iterations; ++iteration) {
       const Points targets = pairs.target - rest;
       const Eigen::VectorXd& weights = pairs.weight;
       const Stopwatch solve_stopwatch;
+      // image = G(d): the minimiser for the pairs found from d, warm-started at d.
+      Points image = d;
       if (closed_form) {
         const IrlsOutcome outcome =
             SolveShellIrls(system_.get(), coefficients.ks, coefficients.kb, coefficients.kc,
                            targets, weights, loss.get(), options_.irls_iterations,
-                           options_.irls_tolerance * h, &d);
+                           options_.irls_tolerance * h, &image);
         report.solver_iterations += outcome.solves;
-        report.shell_energy = system_->ShellEnergyAt(d, coefficients.ks, coefficients.kb);
       } else {
-        ShellProblem problem(&d);
+        ShellProblem problem(&image);
         if (options_.shell.energy == ShellEnergy::kPaper) {
           problem.AddPaperShell(paper_operator);
         } else {
@@ -205,14 +240,34 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
         }
         result.ceres_report = summary.FullReport();
         report.solver_iterations += static_cast<int>(summary.iterations.size());
-        report.shell_energy = system_->ShellEnergyAt(d, coefficients.ks, coefficients.kb);
       }
-      report.fit_energy = RobustFitEnergy(d, targets, weights, coefficients.kc, loss.get());
-      report.energy = report.shell_energy + report.fit_energy;
       result.solve_seconds += solve_stopwatch.Seconds();
-      pairs = find_pairs();
+
+      Points next = image;
+      bool accelerated = false;
+      if (anderson != nullptr) {
+        const Eigen::VectorXd extrapolated = anderson->Next(flatten(d), flatten(image));
+        accelerated = anderson->history() > 0;
+        next = Eigen::Map<const Points>(extrapolated.data(), n, 3);
+      }
+      Pairs next_pairs = find_pairs(next);
+      Objective next_energy = objective(next, next_pairs, coefficients);
+      if (accelerated && !(next_energy.total() <= energy.total())) {
+        // The extrapolation overshot: take the plain step, which never raises the energy.
+        anderson->Reset();
+        ++report.rejected_accelerations;
+        next = image;
+        next_pairs = find_pairs(next);
+        next_energy = objective(next, next_pairs, coefficients);
+      }
+      d = std::move(next);
+      pairs = std::move(next_pairs);
+      energy = next_energy;
       ++result.iterations;
     }
+    report.shell_energy = energy.shell;
+    report.fit_energy = energy.fit;
+    report.energy = energy.total();
     report.rms = pairs.AcceptedRms();
     report.accepted_fraction = static_cast<double>(pairs.NumAccepted()) / n;
     if (options_.keep_stage_positions) {

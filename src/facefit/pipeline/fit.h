@@ -83,6 +83,11 @@ struct ShellFitOptions {
   // fraction of h (>= 0). Default 1e-6.
   double irls_tolerance = 1e-6;
 
+  // Anderson acceleration of the fit iterations (anderson.h): extrapolate from this many past
+  // iterations, keeping a step only when it lowers the closest-point energy; 0 disables (the
+  // paper's plain iteration). In [0, 50]. Default 0.
+  int anderson_depth = 0;
+
   // Warm start (tracking, a refit): positions (#V by 3, scan frame and units) the first
   // correspondences are searched from; empty starts from the aligned template. The shell's rest
   // shape stays the aligned template. Default empty.
@@ -102,13 +107,15 @@ struct StageReport {
   // the accepted ones (scan units) and the fraction of template vertices accepted.
   double rms = 0.0;
   double accepted_fraction = 0.0;
-  // Energy minimised by the stage's last solve (scan units squared): shell + fit, the fit part
-  // with the robust loss when there is one.
+  // The closest-point energy the iterations decrease, at the stage's final positions with the
+  // pairs found from them (scan units squared): shell(d) + kc sum_i w_i rho(|p_i + d_i - c_i|^2)
+  // (rho(s) = s without a robust loss), and its two parts.
   double energy = 0.0;
   double shell_energy = 0.0;
   double fit_energy = 0.0;
   double seconds = 0.0;        // Wall time of the stage.
   int solver_iterations = 0;   // Reweighted solves (closed form) or Ceres iterations.
+  int rejected_accelerations = 0;  // Anderson steps replaced by the plain step.
   // Only with keep_stage_positions: positions (#V by 3, scan frame) and distance to the scan
   // surface of every vertex (#V, scan units).
   Points positions;
@@ -130,7 +137,7 @@ struct FitResult {
   double initial_accepted_fraction = 0.0;
   double rms = 0.0;                // RMS distance of the accepted final pairs (scan units).
   double accepted_fraction = 0.0;  // Accepted final pairs / #V.
-  double energy = 0.0;             // Energy of the last solve (scan units squared).
+  double energy = 0.0;             // The last stage's energy (scan units squared).
   int iterations = 0;              // Fit iterations over all stages.
   double template_size = 0.0;      // h (scan units).
   // Wall times (seconds): the whole Fit including the session's one-time setup; the part spent on

@@ -127,7 +127,8 @@ Image ColorBar(Colormap colormap, double lo, double hi, const ColorBarOptions& o
     labels.push_back(label);
     label_width = std::max(label_width, TextWidth(label, s));
   }
-  const std::string top_note = options.mark_clamped_top ? "> " + FormatTick(hi, step) : "";
+  // One more decimal than the ticks: hi itself is rarely a tick.
+  const std::string top_note = options.mark_clamped_top ? "> " + FormatTick(hi, step / 10) : "";
   const int pad = 6 * s;
   const int label_band = options.label.empty() ? 0 : TextHeight(options.label, s) + 2 * s;
   const int note_band = top_note.empty() ? 0 : TextHeight(top_note, s) + s;

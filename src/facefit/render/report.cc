@@ -424,6 +424,7 @@ void ReportBuilder::LoadRun() {
   if (truth_.is_object() && truth_.contains("unit") && truth_["unit"].is_string()) {
     units_ = truth_["unit"].get<std::string>();
   }
+  if (!options_.unit.empty()) units_ = options_.unit;
   summary_.unit = units_;
   if (!align_.is_null()) estimated_ = TransformOf(align_, (run_dir_ / "align.json").string());
   if (!truth_.is_null()) truth_transform_ = TransformOf(truth_, (run_dir_ / "truth.json").string());
@@ -438,6 +439,16 @@ void ReportBuilder::LoadRun() {
   aligned_ = LoadOptional(FindMeshFile(run_dir_, "aligned"));
   fitted_ = LoadOptional(FindMeshFile(run_dir_, "fitted"));
   ground_truth_ = LoadOptional(FindMeshFile(run_dir_, "ground_truth"));
+  // The aligned and fitted meshes are the template moved and deformed: its vertices, its order.
+  auto check_template_vertices = [&](const auto& mesh, const char* name) {
+    if (template_ != nullptr && mesh != nullptr && mesh->num_vertices() != template_->num_vertices()) {
+      ThrowExpected((run_dir_ / name).string(),
+                    std::to_string(template_->num_vertices()) + " vertices (the template's)",
+                    std::to_string(mesh->num_vertices()));
+    }
+  };
+  check_template_vertices(aligned_, "aligned");
+  check_template_vertices(fitted_, "fitted");
   const fs::path stage_dir = run_dir_ / "stages";
   if (fs::is_directory(stage_dir)) {
     std::vector<fs::path> paths;
@@ -844,6 +855,18 @@ void ReportBuilder::AddLandmarks(std::vector<std::pair<std::string, std::string>
   std::string list;
   for (size_t i = 0; i < per_landmark.size(); ++i) list += (i ? ", " : "") + per_landmark[i];
   rows->emplace_back("landmark errors after fit, in file order", list);
+  // Landmarks given in another frame than the meshes' make these numbers meaningless: show how
+  // far they lie from the surfaces they should be on.
+  double template_offset = 0.0, scan_offset = 0.0;
+  for (Eigen::Index i = 0; i < on_template.rows(); ++i) {
+    template_offset = std::max(template_offset, template_index.Closest(on_template.row(i).transpose()).distance);
+    if (scan_index_ != nullptr) {
+      scan_offset = std::max(scan_offset, scan_index_->Closest(on_scan.row(i).transpose()).distance);
+    }
+  }
+  rows->emplace_back("landmarks' largest distance to their surface (template, scan)",
+                     Number(template_offset, 3) + ", " + (scan_index_ != nullptr ? Number(scan_offset, 3) : std::string("no scan")) +
+                         " " + units_);
 }
 
 void ReportBuilder::AddExtraFigures() {

@@ -100,6 +100,9 @@ struct ReportOptions {
   ViewFrame template_frame;
   // Checkerboard squares across the UV square (Figure 3), 2..256. Default 16.
   int checker_squares = 16;
+  // Unit of the scan's lengths for labels ("mm", "cm", ...); empty takes truth's "unit" when
+  // there is one, else "scan units". Default empty.
+  std::string unit;
   // Figures to show besides those of D/figures.json (images relative to the run directory).
   std::vector<Figure> extra_figures;
 

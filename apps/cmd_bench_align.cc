@@ -1,0 +1,494 @@
+// facefit bench-align: success rate, error and time of the automatic alignment (pipeline/align.h)
+// over generated scans with scalp, hair, ears, neck, shoulders, holes and noise, in random units
+// and scale ratios 1e-3..1e3, heads turned up to 30 degrees; every configuration scored on the
+// same cases in the same run. Also the landmark error on MeshMonk's real demoFace.
+//
+// Case sets (each --bench_align_per_set cases; synth-scan's virtual scanner, synth/synth_case.h):
+//   synth_mean      the synthetic template's own face wearing a random expression: the true
+//                   similarity is exact (the scanner's scan_from_template).
+//   synth_identity  a random synthetic identity: no similarity maps the template onto another
+//                   face exactly; the truth is the least-squares similarity between template and
+//                   true face vertices (same topology), as for simpop.
+//   ict             scan-mesh of the ICT-FaceKit expressions, ICT neutral as template (cm); the
+//                   truth is the scanner's (the expressions share the neutral's head frame).
+//   simpop          scan-mesh of MeshMonk's simulated faces, MeshMonk's Template (mm); truth by
+//                   least squares over the vertices.
+// Success: rotation error < 2 deg, scale error < 2 %, error of the template's centroid < 2 % of
+// the face width (x extent of the template), all against the truth above.
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "apps/command.h"
+#include "apps/flags_common.h"
+#include "facefit/io/landmarks.h"
+#include "facefit/io/read_mesh.h"
+#include "facefit/pipeline/align.h"
+#include "facefit/synth/face_model.h"
+#include "facefit/synth/synth_case.h"
+#include "facefit/util/errors.h"
+#include "solvers/closed_form/umeyama.h"
+
+DEFINE_int32(bench_align_per_set, 16, "Cases per case set (>= 1).");
+DEFINE_string(bench_align_sets, "synth_mean,synth_identity,ict,simpop",
+              "Comma-separated case sets. Options are: synth_mean|synth_identity|ict|simpop "
+              "(ict and simpop need the shared data folder).");
+DEFINE_string(bench_align_configs, "all",
+              "Comma-separated configurations to score, or 'all'. Options are: default|ceres|"
+              "point_to_point|loss_none|loss_cauchy|loss_soft_l1|loss_arctan|loss_tukey|"
+              "no_symmetric|centroid_start|paper|plain_icp.");
+DEFINE_string(bench_align_data_dir, "",
+              "Shared data folder (ict-face/, meshmonk/); empty: $FACEFIT_DATA_DIR, else "
+              "../shared/data from the working directory.");
+
+namespace facefit::app {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+std::vector<std::string> SplitCommas(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
+
+double Width(const Mesh& mesh) {
+  return mesh.positions.col(0).maxCoeff() - mesh.positions.col(0).minCoeff();
+}
+
+// Least-squares similarity from the template's vertices to the true face's (same topology).
+Sim3 VertexProcrustes(const Mesh& template_mesh, const Points& true_positions) {
+  Sim3 truth;
+  CHECK(EstimateSimilarityPointToPoint(template_mesh.positions, true_positions,
+                                       Eigen::VectorXd::Ones(template_mesh.num_vertices()), {},
+                                       true, &truth));
+  return truth;
+}
+
+struct Config {
+  std::string name;
+  std::string description;
+  SicpOptions options;
+};
+
+// The paper's SICP as written (configs/paper.flags), except 2000 sampled vertices instead of
+// all, which keeps 100 iterations affordable here and does not change where eq. 3 leads.
+SicpOptions PaperOptions() {
+  SicpOptions options;
+  options.init = SicpInit::kCentroid;
+  options.residual = SicpResidual::kPointToPoint;
+  options.loss = "none";
+  options.reject_distance = 0.0;
+  options.reject_normal_angle_deg = 180.0;
+  options.reject_boundary = false;
+  options.symmetric = false;
+  options.min_scale_ratio = 1e-9;
+  options.max_scale_ratio = std::numeric_limits<double>::infinity();
+  options.sample = 2000;
+  options.max_iterations = 100;
+  return options;
+}
+
+std::vector<Config> AllConfigs() {
+  std::vector<Config> configs;
+  const SicpOptions defaults;
+  configs.push_back({"default", "global start, point-to-plane, huber, rejection, symmetric", defaults});
+  SicpOptions options = defaults;
+  options.solver = SicpSolver::kCeres;
+  configs.push_back({"ceres", "default with Ceres solves", options});
+  options = defaults;
+  options.residual = SicpResidual::kPointToPoint;
+  configs.push_back({"point_to_point", "default with point-to-point residuals", options});
+  for (const char* loss : {"none", "cauchy", "soft_l1", "arctan", "tukey"}) {
+    options = defaults;
+    options.loss = loss;
+    configs.push_back({std::string("loss_") + loss, std::string("default with --loss=") + loss, options});
+  }
+  options = defaults;
+  options.symmetric = false;
+  configs.push_back({"no_symmetric", "default without scan-to-template pairs", options});
+  options = defaults;
+  options.init = SicpInit::kCentroid;
+  configs.push_back({"centroid_start", "default refinement from eq. 3's start", options});
+  configs.push_back({"paper", "eq. 3 start, plain point-to-point SICP, no rejection", PaperOptions()});
+  options = PaperOptions();
+  options.estimate_scale = false;
+  configs.push_back({"plain_icp", "paper without scale (rigid ICP, s = 1)", options});
+  return configs;
+}
+
+struct BenchCase {
+  std::string set;
+  std::string name;
+  const Mesh* template_mesh = nullptr;
+  Mesh scan;
+  Mesh true_face;  // The true face alone, template topology, scan frame.
+  Sim3 truth;      // scan_from_template.
+};
+
+struct Outcome {
+  double rotation_deg = 0.0, scale = 0.0, translation = 0.0, seconds = 0.0;
+  bool success = false;
+};
+
+Outcome Score(const BenchCase& c, const AlignResult& result) {
+  const Mesh& tmpl = *c.template_mesh;
+  const Eigen::Vector3d centroid = tmpl.positions.colwise().mean().transpose();
+  Outcome outcome;
+  outcome.rotation_deg = RotationAngleDeg(c.truth.rotation, result.scan_from_template.rotation);
+  outcome.scale = std::abs(result.scan_from_template.scale / c.truth.scale - 1.0);
+  outcome.translation = (result.scan_from_template * centroid - c.truth * centroid).norm() /
+                        (c.truth.scale * Width(tmpl));
+  outcome.seconds = result.seconds;
+  outcome.success = outcome.rotation_deg < 2.0 && outcome.scale < 0.02 && outcome.translation < 0.02;
+  return outcome;
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+double Percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  return values[std::min(values.size() - 1, static_cast<size_t>(p * (values.size() - 1) + 0.5))];
+}
+
+// The cases of all requested sets, generated one at a time (a case is ~100k vertices; holding
+// all of them at once would cost gigabytes).
+class CaseSource {
+ public:
+  CaseSource(const std::vector<std::string>& sets, int per_set, const std::string& data_dir,
+             std::uint64_t seed)
+      : per_set_(per_set), seed_(seed) {
+    for (const std::string& set : sets) {
+      if (set == "synth_mean" || set == "synth_identity") {
+        if (!model_) {
+          model_ = std::make_unique<FaceModel>();
+          synth_template_ = model_->template_mesh();
+        }
+      } else if (set == "ict") {
+        if (data_dir.empty()) {
+          std::cout << "note: no shared data folder, set ict skipped\n";
+          continue;
+        }
+        ict_template_ = ReadMesh(data_dir + "/ict-face/neutral.obj");
+        std::vector<std::string> names;
+        for (const auto& entry : std::filesystem::directory_iterator(data_dir + "/ict-face/expressions")) {
+          if (entry.path().extension() == ".obj") names.push_back(entry.path().string());
+        }
+        std::sort(names.begin(), names.end());
+        ict_faces_ = names;
+      } else if (set == "simpop") {
+        if (data_dir.empty()) {
+          std::cout << "note: no shared data folder, set simpop skipped\n";
+          continue;
+        }
+        simpop_template_ = ReadMesh(data_dir + "/meshmonk/Template.obj");
+        for (int i = 1; i <= 10; ++i) {
+          std::ostringstream name;
+          name << data_dir << "/meshmonk/simulated_faces/SIMPOP_" << std::setw(2)
+               << std::setfill('0') << i << ".obj";
+          simpop_faces_.push_back(name.str());
+        }
+      } else {
+        ThrowExpected("--bench_align_sets", "names among synth_mean|synth_identity|ict|simpop",
+                      "'" + set + "'");
+      }
+      sets_.push_back(set);
+    }
+  }
+
+  int size() const { return per_set_ * static_cast<int>(sets_.size()); }
+  const std::vector<std::string>& sets() const { return sets_; }
+
+  BenchCase Make(int index) const {
+    const std::string& set = sets_[index / per_set_];
+    const int i = index % per_set_;
+    const std::uint64_t seed = seed_ + 1000 * (index / per_set_) + i;
+    Random random(seed, 7);
+    CaseOptions options;  // Scalp, hair, ears, neck, shoulders, holes, noise, 30 degree turns.
+    const char* units[] = {"mm", "cm", "m"};
+    options.unit = units[random.UniformInt(3)];
+    // Template-to-scan scale ratio log-uniform over [1e-3, 1e3].
+    const double ratio = std::pow(10.0, random.Uniform(-3.0, 3.0));
+    BenchCase c;
+    c.set = set;
+    ScanCase scan_case;
+    if (set == "synth_mean" || set == "synth_identity") {
+      SynthFaceOptions face;
+      face.mean_identity = set == "synth_mean";
+      if (face.mean_identity) {
+        const std::vector<std::string>& names = ExpressionNames();
+        face.expression[names[random.UniformInt(static_cast<int>(names.size()))]] = random.Uniform();
+      }
+      options.scale_ratio = std::clamp(ratio / options.ScanUnitsPerMm(), 1e-3, 1e3);
+      scan_case = MakeSynthScanCase(*model_, face, options, seed);
+      c.template_mesh = &synth_template_;
+      c.name = set + "/" + std::to_string(i);
+    } else {
+      const bool ict = set == "ict";
+      const std::vector<std::string>& faces = ict ? ict_faces_ : simpop_faces_;
+      const std::string& path = faces[(i * faces.size()) / per_set_ % faces.size()];
+      const Mesh face = ReadMesh(path);
+      const FaceScene scene =
+          MeshFaceScene(face, MeshFrameOptions(), FaceColorMode::kSkin, SynthSkin(seed));
+      options.scale_ratio =
+          std::clamp(ratio / (options.ScanUnitsPerMm() * scene.canonical_from_face.scale), 1e-3, 1e3);
+      scan_case = MakeScanCase(scene, options, seed);
+      c.template_mesh = ict ? &ict_template_ : &simpop_template_;
+      c.name = set + "/" + std::filesystem::path(path).stem().string();
+    }
+    c.truth = set == "synth_mean" || set == "ict"
+                  ? scan_case.scan_from_template
+                  : VertexProcrustes(*c.template_mesh, scan_case.ground_truth.positions);
+    // Keep only what alignment reads.
+    c.scan.positions = std::move(scan_case.scan.positions);
+    c.scan.triangles = std::move(scan_case.scan.triangles);
+    c.true_face.positions = std::move(scan_case.ground_truth.positions);
+    c.true_face.triangles = std::move(scan_case.ground_truth.triangles);
+    return c;
+  }
+
+ private:
+  int per_set_;
+  std::uint64_t seed_;
+  std::vector<std::string> sets_;
+  std::unique_ptr<FaceModel> model_;
+  Mesh synth_template_, ict_template_, simpop_template_;
+  std::vector<std::string> ict_faces_, simpop_faces_;
+};
+
+std::string DataDir() {
+  std::string dir = FLAGS_bench_align_data_dir;
+  if (dir.empty()) {
+    const char* env = std::getenv("FACEFIT_DATA_DIR");
+    dir = env != nullptr && *env != '\0' ? env : "../shared/data";
+  }
+  return std::filesystem::is_directory(dir) ? dir : "";
+}
+
+std::string Fixed(double value, int digits) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(digits) << value;
+  return out.str();
+}
+
+// MeshMonk's real demoFace with Template.obj. DemoFaceLandmarks.csv does not lie on
+// demoFace.obj (its points are ~47 mm from the surface: another frame), so the landmark error is
+// measured up to a rigid motion: the aligned template's 10 landmarks against the demo's after
+// the best rotation and translation between the two sets. That keeps the scale error and the
+// shape of the correspondence, and drops whatever rigid motion separates the two frames. The
+// alignment is also repeated on the demo face moved by 4 random similarities: a robust aligner
+// gives the same answer every time (reported as the worst deviation from the as-given run).
+void DemoFace(const std::string& data_dir, const std::vector<Config>& configs) {
+  const std::string dir = data_dir + "/meshmonk/";
+  const Mesh tmpl = ReadMesh(dir + "Template.obj");
+  const Mesh demo = ReadMesh(dir + "demoFace.obj");
+  const Points template_landmarks = ReadLandmarkCsv(dir + "TemplateLandmarks.csv");
+  const Points demo_landmarks = ReadLandmarkCsv(dir + "DemoFaceLandmarks.csv");
+  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(template_landmarks.rows());
+  auto rigid_residual = [&](const Points& landmarks) {
+    Sim3 rigid;
+    CHECK(EstimateSimilarityPointToPoint(landmarks, demo_landmarks, ones, {}, false, &rigid));
+    return (rigid.Apply(landmarks) - demo_landmarks).rowwise().norm().mean();
+  };
+  Sim3 oracle;
+  CHECK(EstimateSimilarityPointToPoint(template_landmarks, demo_landmarks, ones, {}, true, &oracle));
+  const double oracle_error =
+      (oracle.Apply(template_landmarks) - demo_landmarks).rowwise().norm().mean();
+
+  std::vector<Sim3> moves;
+  Random random(FLAGS_seed, 9);
+  for (int k = 0; k < 4; ++k) {
+    Sim3 move;
+    move.scale = std::pow(10.0, random.Uniform(-3.0, 3.0));
+    move.rotation = Eigen::AngleAxisd(random.Uniform(0.0, 30.0) * M_PI / 180.0, random.UnitVector())
+                        .toRotationMatrix();
+    move.translation = random.UnitVector() * 500.0 * move.scale;
+    moves.push_back(move);
+  }
+  const Eigen::Vector3d centroid = tmpl.positions.colwise().mean().transpose();
+  const double width = Width(tmpl);
+  std::cout << "\nMeshMonk demoFace.obj (real scan, " << demo.num_vertices()
+            << " vertices, mm) with Template.obj: mean error of the 10 landmarks up to a rigid "
+               "motion (mm; the best similarity of the landmark sets themselves leaves "
+            << Fixed(oracle_error, 2)
+            << " mm), and the worst change of the result when the scan is moved by 4 random "
+               "similarities (30 deg, scale 1e-3..1e3):\n\n"
+            << "| config | landmarks (mm) | scale | inliers | moved: rotation (deg) | moved: scale "
+               "(%) | moved: centroid (% width) | time (s) |\n|---|---|---|---|---|---|---|---|\n";
+  for (const Config& config : configs) {
+    const AlignResult given = Align(tmpl, demo, config.options);
+    double rotation = 0.0, scale = 0.0, translation = 0.0;
+    std::vector<double> seconds = {given.seconds};
+    for (const Sim3& move : moves) {
+      Mesh scan = demo;
+      scan.positions = move.Apply(demo.positions);
+      const AlignResult result = Align(tmpl, scan, config.options);
+      const Sim3 demo_from_template = move.Inverse() * result.scan_from_template;
+      rotation = std::max(rotation, RotationAngleDeg(demo_from_template.rotation,
+                                                     given.scan_from_template.rotation));
+      scale = std::max(scale, std::abs(demo_from_template.scale / given.scan_from_template.scale - 1));
+      translation = std::max(translation, (demo_from_template * centroid -
+                                           given.scan_from_template * centroid).norm() /
+                                              (given.scan_from_template.scale * width));
+      seconds.push_back(result.seconds);
+    }
+    std::cout << "| " << config.name << " | "
+              << Fixed(rigid_residual(given.scan_from_template.Apply(template_landmarks)), 2)
+              << " | " << Fixed(given.scan_from_template.scale, 4) << " | "
+              << Fixed(given.inlier_fraction, 3) << " | " << Fixed(rotation, 3) << " | "
+              << Fixed(100.0 * scale, 3) << " | " << Fixed(100.0 * translation, 3) << " | "
+              << Fixed(Median(seconds), 3) << " |\n";
+  }
+}
+
+int RunBenchAlign(const std::vector<std::string>& positional) {
+  if (!positional.empty()) {
+    ThrowExpected("facefit bench-align", "no positional arguments", "'" + positional[0] + "'");
+  }
+  if (FLAGS_bench_align_per_set < 1) {
+    ThrowExpected("--bench_align_per_set", ">= 1", std::to_string(FLAGS_bench_align_per_set));
+  }
+  std::vector<Config> configs;
+  const std::vector<Config> all = AllConfigs();
+  if (FLAGS_bench_align_configs == "all") {
+    configs = all;
+  } else {
+    for (const std::string& name : SplitCommas(FLAGS_bench_align_configs)) {
+      const auto it = std::find_if(all.begin(), all.end(), [&](const Config& c) { return c.name == name; });
+      if (it == all.end()) {
+        ThrowExpected("--bench_align_configs", "names from the list in --help", "'" + name + "'");
+      }
+      configs.push_back(*it);
+    }
+  }
+  const std::string data_dir = DataDir();
+  const CaseSource source(SplitCommas(FLAGS_bench_align_sets), FLAGS_bench_align_per_set, data_dir,
+                          FLAGS_seed);
+  if (source.size() == 0) ThrowExpected("--bench_align_sets", "at least one usable set", "none");
+
+  // outcomes[config][case]; the reference row aligns the true face alone (no scan artefacts,
+  // no distractors): what a surface fit can reach against each set's truth.
+  std::vector<std::vector<Outcome>> outcomes(configs.size());
+  std::vector<Outcome> reference;
+  std::vector<std::string> case_sets;
+  std::vector<double> scan_vertices;
+  const auto begin = std::chrono::steady_clock::now();
+  double generation_seconds = 0.0;
+  for (int index = 0; index < source.size(); ++index) {
+    const auto generation_begin = std::chrono::steady_clock::now();
+    const BenchCase c = source.Make(index);
+    generation_seconds += Seconds(generation_begin);
+    case_sets.push_back(c.set);
+    scan_vertices.push_back(c.scan.num_vertices());
+    for (size_t k = 0; k < configs.size(); ++k) {
+      const Outcome outcome = Score(c, Align(*c.template_mesh, c.scan, configs[k].options));
+      outcomes[k].push_back(outcome);
+      VLOG(1) << c.name << " " << configs[k].name << ": rotation " << outcome.rotation_deg
+              << " deg, scale " << outcome.scale << ", translation " << outcome.translation
+              << ", " << outcome.seconds << " s" << (outcome.success ? "" : "  FAIL");
+    }
+    reference.push_back(Score(c, Align(*c.template_mesh, c.true_face, SicpOptions())));
+  }
+
+  std::cout << "facefit bench-align: " << source.size() << " cases (" << FLAGS_bench_align_per_set
+            << " per set), scans " << Fixed(Median(scan_vertices) / 1000.0, 0)
+            << "k vertices (median), units mm/cm/m, template/scan scale 1e-3..1e3, heads turned "
+               "up to 30 deg, scalp+hair+ears+neck+shoulders, holes, noise. Success: rotation < "
+               "2 deg, scale < 2 %, centroid < 2 % of face width. Cases generated in "
+            << Fixed(generation_seconds, 1) << " s; total " << Fixed(Seconds(begin), 1) << " s.\n\n";
+  std::cout << "| config | ";
+  for (const std::string& set : source.sets()) std::cout << set << " | ";
+  std::cout << "all | median rot (deg) | median scale (%) | median centroid (% width) | median "
+               "time (s) | p90 time (s) |\n|---|";
+  for (size_t s = 0; s <= source.sets().size(); ++s) std::cout << "---|";
+  std::cout << "---|---|---|---|---|\n";
+  auto print_row = [&](const std::string& name, const std::vector<Outcome>& rows) {
+    std::cout << "| " << name << " | ";
+    int all_success = 0;
+    for (const std::string& set : source.sets()) {
+      int success = 0, count = 0;
+      for (size_t i = 0; i < rows.size(); ++i) {
+        if (case_sets[i] != set) continue;
+        ++count;
+        success += rows[i].success;
+      }
+      all_success += success;
+      std::cout << success << "/" << count << " | ";
+    }
+    std::vector<double> rotation, scale, translation, seconds;
+    for (const Outcome& o : rows) {
+      rotation.push_back(o.rotation_deg);
+      scale.push_back(100.0 * o.scale);
+      translation.push_back(100.0 * o.translation);
+      seconds.push_back(o.seconds);
+    }
+    std::cout << all_success << "/" << rows.size() << " (" << Fixed(100.0 * all_success / rows.size(), 0)
+              << " %) | " << Fixed(Median(rotation), 2) << " | " << Fixed(Median(scale), 2) << " | "
+              << Fixed(Median(translation), 2) << " | " << Fixed(Median(seconds), 3) << " | "
+              << Fixed(Percentile(seconds, 0.9), 3) << " |\n";
+  };
+  for (size_t k = 0; k < configs.size(); ++k) print_row(configs[k].name, outcomes[k]);
+  print_row("(reference: default on the true face alone)", reference);
+  std::cout << "\nConfigurations:\n";
+  for (const Config& config : configs) std::cout << "  " << config.name << ": " << config.description << "\n";
+  std::cout << "Truth: synth_mean and ict exact (the scanner's similarity); synth_identity and "
+               "simpop least squares over the vertices (another face has no exact similarity; "
+               "the reference row shows how close a surface fit of the true face gets to it).\n";
+
+  // Speed on the ICT set: the 9.4k-vertex ICT template on ~100k-vertex scans.
+  for (size_t k = 0; k < configs.size(); ++k) {
+    if (configs[k].name != "default") continue;
+    std::vector<double> seconds, vertices;
+    for (size_t i = 0; i < outcomes[k].size(); ++i) {
+      if (case_sets[i] != "ict") continue;
+      seconds.push_back(outcomes[k][i].seconds);
+      vertices.push_back(scan_vertices[i]);
+    }
+    if (!seconds.empty()) {
+      std::cout << "\nDefault on the ict set (9409-vertex template, scans of "
+                << Fixed(Median(vertices) / 1000.0, 0) << "k vertices, median): median "
+                << Fixed(Median(seconds), 3) << " s, p90 " << Fixed(Percentile(seconds, 0.9), 3)
+                << " s (wall clock, including the closest-point index build).\n";
+    }
+  }
+  if (!data_dir.empty()) {
+    DemoFace(data_dir, configs);
+  } else {
+    std::cout << "\nnote: no shared data folder, demoFace skipped\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+FACEFIT_REGISTER_COMMAND("bench-align", "Success rate, error and time of the automatic alignment per configuration",
+                         "[--bench_align_per_set=N] [--bench_align_sets=...] [--bench_align_configs=...]",
+                         {"cmd_bench_align.cc", "seed"}, RunBenchAlign);
+
+}  // namespace facefit::app

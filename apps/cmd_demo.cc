@@ -1,0 +1,210 @@
+// facefit demo: the whole pipeline on a synthetic face in under a minute, then a report.
+//
+//   1. a template (the synthetic face model's mean face) and a scan of another face with scalp,
+//      hair, ears, neck, shoulders, holes, noise and colour, in centimetres under a random
+//      rotation and translation (so scan_from_template is a true similarity, scale 0.1);
+//   2. Align (SICP behind a global search), 3. Fit (thin shell, annealed);
+//   4. the run directory (render/report.h's convention) and its HTML report, and the headline
+//      numbers against the known truth.
+// With the shared data folder present, the same is done on MeshMonk's real demoFace scan.
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "apps/command.h"
+#include "apps/flags_common.h"
+#include "apps/flags_fit.h"
+#include "apps/flags_sicp.h"
+#include "apps/flags_report.h"
+#include "facefit/io/read_mesh.h"
+#include "facefit/pipeline/align.h"
+#include "facefit/pipeline/figures.h"
+#include "facefit/pipeline/fit.h"
+#include "facefit/render/report.h"
+#include "facefit/synth/face_model.h"
+#include "facefit/synth/synth_case.h"
+#include "facefit/util/atomic_file.h"
+#include "facefit/util/errors.h"
+
+DEFINE_int32(demo_template_vertices, 6000,
+             "Vertices of the demo's synthetic template (500..200000); more is slower.");
+DEFINE_string(demo_real, "auto",
+              "Also fit MeshMonk's real demoFace scan with its Template.obj. Options are: "
+              "auto (when the data folder has them)|on (fail without them)|off.");
+DEFINE_bool(demo_synthetic, true,
+            "Run the synthetic face (true) or only the real scan (false, needs the data folder).");
+DEFINE_string(demo_data_dir, "",
+              "The shared data folder (holding meshmonk/); empty looks for ../shared/data from "
+              "the current directory.");
+
+namespace facefit::app {
+namespace {
+namespace fs = std::filesystem;
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string Seconds(double seconds) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.2f s", seconds);
+  return buffer;
+}
+
+// Align, fit and report one run; `run_dir` already holds the scan side (scan, truth). Returns
+// the report's summary.
+RunSummary AlignFitReport(const std::string& run_dir, const Mesh& template_mesh, const Mesh& scan,
+                          const std::vector<std::pair<std::string, std::string>>& flags,
+                          const ReportOptions& report_options) {
+  const SicpOptions sicp = SicpOptionsFromFlags();
+  std::cout << "  align (SICP, init=" << ToString(sicp.init) << ") ..." << std::flush;
+  const AlignResult align = Align(template_mesh, scan, sicp);
+  std::cout << " " << align.iterations << " iterations, RMS "
+            << (align.rms_history.empty() ? 0.0 : align.rms_history.back()) << ", scale "
+            << align.scan_from_template.scale << ", " << Seconds(align.seconds)
+            << (align.warning.empty() ? "" : " WARNING: " + align.warning) << std::endl;
+  ShellFitOptions fit_options = ShellFitOptionsFromFlags();
+  fit_options.keep_stage_positions = true;  // Figure 2 shows every stage.
+  std::cout << "  fit (thin shell, " << fit_options.schedule.stages << " stages) ..." << std::flush;
+  const FitResult fit = Fit(template_mesh, scan, align.scan_from_template, fit_options);
+  std::cout << " RMS " << fit.rms << ", " << static_cast<int>(100 * fit.accepted_fraction + 0.5)
+            << " % of vertices matched, " << Seconds(fit.seconds) << std::endl;
+
+  const auto start = std::chrono::steady_clock::now();
+  WriteMesh((fs::path(run_dir) / "template.obj").string(), template_mesh);
+  WriteAlignRun(run_dir, template_mesh, align);
+  WriteFitRun(run_dir, fit);
+  WriteRunFlags(run_dir, flags);
+  const ViewFrame scan_frame = report_options.template_frame.Rotated(align.scan_from_template.rotation);
+  std::vector<Figure> figures = MakeAlignFigures(run_dir, template_mesh, scan, align,
+                                                 report_options.template_frame, report_options.pictures);
+  for (Figure& figure : MakeFitFigures(run_dir, fit, scan_frame, report_options.pictures)) {
+    figures.push_back(figure);
+  }
+  WriteFigures(run_dir, figures);
+  const RunSummary summary = WriteRunReport(run_dir, report_options);
+  std::cout << "  report " << Seconds(SecondsSince(start)) << std::endl;
+  return summary;
+}
+
+std::string DataDir() {
+  if (!FLAGS_demo_data_dir.empty()) {
+    if (!fs::is_directory(FLAGS_demo_data_dir)) {
+      ThrowExpected("--demo_data_dir", "an existing folder", "'" + FLAGS_demo_data_dir + "'");
+    }
+    return FLAGS_demo_data_dir;
+  }
+  return fs::is_directory("../shared/data") ? "../shared/data" : "";
+}
+
+// Links to the run reports, one page.
+void WriteIndex(const std::string& out_dir, const std::vector<std::pair<std::string, std::string>>& runs) {
+  std::ostringstream html;
+  html << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>facefit demo"
+       << "</title>\n<style>body{font-family:sans-serif;margin:1.5em}</style>\n</head>\n<body>\n"
+       << "<h1>facefit demo</h1>\n<ul>\n";
+  for (const auto& [dir, description] : runs) {
+    html << "<li><a href=\"" << dir << "/report/index.html\">" << description << "</a></li>\n";
+  }
+  html << "</ul>\n</body>\n</html>\n";
+  WriteFileAtomically((fs::path(out_dir) / "index.html").string(), html.str());
+}
+
+int RunDemo(const std::vector<std::string>& positional) {
+  if (!positional.empty()) {
+    throw InputError("facefit demo takes no positional arguments (found '" + positional[0] + "')");
+  }
+  if (FLAGS_demo_real != "auto" && FLAGS_demo_real != "on" && FLAGS_demo_real != "off") {
+    ThrowExpected("--demo_real", "one of auto|on|off", "'" + FLAGS_demo_real + "'");
+  }
+  // Every input is checked before any work starts.
+  const std::string out_dir = FLAGS_out_dir.empty() ? "demo_out" : FLAGS_out_dir;
+  const ReportOptions report_options = ReportOptionsFromFlags();
+  const std::string data_dir = FLAGS_demo_real == "off" ? "" : DataDir();
+  const fs::path meshmonk = fs::path(data_dir) / "meshmonk";
+  const bool have_real = !data_dir.empty() && fs::is_regular_file(meshmonk / "Template.obj") &&
+                         fs::is_regular_file(meshmonk / "demoFace.obj");
+  if (FLAGS_demo_real == "on" && !have_real) {
+    ThrowExpected("--demo_real=on", "meshmonk/Template.obj and meshmonk/demoFace.obj in the data folder",
+                  data_dir.empty() ? "no data folder" : "'" + data_dir + "' without them");
+  }
+  if (!FLAGS_demo_synthetic && !have_real) {
+    ThrowExpected("--demo_synthetic=false", "the real scan to run instead (see --demo_real)", "no real scan");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::pair<std::string, std::string>> runs;
+  std::cout << "facefit demo -> " << out_dir << std::endl;
+
+  // 1. A synthetic template and scan with known truth.
+  if (FLAGS_demo_synthetic) {
+    const std::string synth_dir = (fs::path(out_dir) / "synthetic").string();
+    std::cout << "[1/2] synthetic face (seed " << FLAGS_seed
+              << "): template, scan with scalp, hair, neck, shoulders, holes, noise and colour, "
+                 "in cm under a random pose"
+              << std::endl;
+    TemplateOptions template_options;
+    template_options.target_vertices = FLAGS_demo_template_vertices;
+    const FaceModel model(template_options);
+    CaseOptions case_options;
+    case_options.unit = "cm";
+    const ScanCase scan_case = MakeSynthScanCase(model, SynthFaceOptions(), case_options, FLAGS_seed);
+    // The case folder (scan.ply, ground_truth.*, case.json) is the run directory.
+    WriteScanCase(synth_dir, scan_case, "ply");
+    std::cout << "  template " << model.num_vertices() << " vertices; scan "
+              << scan_case.scan.num_vertices() << " vertices; true scale "
+              << scan_case.scan_from_template.scale << ", rotation "
+              << RotationAngleDeg(Eigen::Matrix3d::Identity(), scan_case.scan_from_template.rotation)
+              << " deg" << std::endl;
+    const std::vector<std::pair<std::string, std::string>> synth_flags = {
+        {"seed", std::to_string(FLAGS_seed)},
+        {"demo_template_vertices", std::to_string(FLAGS_demo_template_vertices)},
+        {"template", (fs::path(synth_dir) / "template.obj").string()},
+        {"scan", (fs::path(synth_dir) / "scan.ply").string()}};
+    const RunSummary synthetic = AlignFitReport(synth_dir, model.template_mesh(), scan_case.scan,
+                                                synth_flags, report_options);
+    runs.emplace_back("synthetic", "Synthetic face, seed " + std::to_string(FLAGS_seed) + " (ground truth known)");
+    std::cout << FormatRunSummary(synthetic) << std::flush;
+  } else {
+    std::cout << "[1/2] synthetic face skipped (--demo_synthetic=false)" << std::endl;
+  }
+
+  // 2. Real data, when present.
+  if (have_real) {
+    const std::string real_dir = (fs::path(out_dir) / "meshmonk").string();
+    MakeDirectories(real_dir);
+    std::cout << "[2/2] real scan: MeshMonk demoFace.obj with MeshMonk Template.obj (mm, no ground truth)"
+              << std::endl;
+    const std::string template_path = fs::absolute(meshmonk / "Template.obj").string();
+    const std::string scan_path = fs::absolute(meshmonk / "demoFace.obj").string();
+    const Mesh template_mesh = ReadMesh(template_path);
+    const Mesh scan = ReadMesh(scan_path);
+    ReportOptions real_options = report_options;
+    real_options.unit = "mm";  // MeshMonk's data is in millimetres (shared/data/README.md).
+    const RunSummary real = AlignFitReport(real_dir, template_mesh, scan,
+                                           {{"template", template_path}, {"scan", scan_path}}, real_options);
+    runs.emplace_back("meshmonk", "MeshMonk demoFace (real scan)");
+    std::cout << FormatRunSummary(real) << std::flush;
+  } else {
+    std::cout << "[2/2] real scan skipped ("
+              << (FLAGS_demo_real == "off" ? "--demo_real=off" : "no ../shared/data/meshmonk; see --demo_data_dir")
+              << ")" << std::endl;
+  }
+  WriteIndex(out_dir, runs);
+  std::cout << "demo done in " << Seconds(SecondsSince(start)) << ": open "
+            << (fs::path(out_dir) / "index.html").string() << std::endl;
+  return 0;
+}
+
+}  // namespace
+
+FACEFIT_REGISTER_COMMAND("demo", "Run the whole pipeline on a synthetic face (and a real one when present), with a report.",
+                         "[--out_dir=demo_out] [--seed=1] [--demo_real=auto|on|off]",
+                         {"cmd_demo.cc", "flags_report.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc", "out_dir",
+                          "seed"}, RunDemo);
+
+}  // namespace facefit::app

@@ -1,0 +1,170 @@
+// facefit fit: align the template to a scan (SICP, unless --transform gives the pose) and deform
+// it onto the scan with the thin-shell model (paper section 3.2). Writes the fitted template
+// (template topology and UVs, scan frame and units) and a metrics JSON.
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "apps/command.h"
+#include "apps/flags_common.h"
+#include "apps/flags_fit.h"
+#include "apps/flags_sicp.h"
+#include "facefit/io/read_mesh.h"
+#include "facefit/io/transform_json.h"
+#include "facefit/pipeline/align.h"
+#include "facefit/pipeline/figures.h"
+#include "facefit/pipeline/fit.h"
+#include "facefit/render/colormap.h"
+#include "facefit/util/atomic_file.h"
+#include "facefit/util/errors.h"
+
+DEFINE_string(transform, "",
+              "scan_from_template as JSON (scale, rotation, translation; io/transform_json.h). "
+              "When given, the alignment is skipped and this pose is used.");
+DEFINE_string(out_metrics, "",
+              "Metrics JSON: per stage ks, kb, kc, RMS of the accepted pairs, accepted fraction, "
+              "energy, seconds; totals; solver and energy used; the alignment. Optional.");
+DEFINE_string(save_stages, "",
+              "Directory (created when missing) for every stage's fitted template as PLY with a "
+              "distance-to-scan colour map (stage_NN.ply, the paper's Figure 2) and its colour "
+              "bar (colorbar.png). Optional.");
+
+namespace facefit::app {
+namespace {
+
+double PeakMemoryMb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // Linux reports kilobytes.
+}
+
+// Colour-map top for the stage pictures: the 95th percentile of the aligned template's
+// distances to the scan, so the first stage starts red and the fit's progress shows as blue.
+double DistanceColorTop(const Eigen::VectorXd& distance) {
+  std::vector<double> sorted(distance.data(), distance.data() + distance.size());
+  std::sort(sorted.begin(), sorted.end());
+  const double top = sorted.empty() ? 0.0 : sorted[static_cast<size_t>(0.95 * (sorted.size() - 1))];
+  return top > 0.0 ? top : 1.0;
+}
+
+void SaveStages(const std::string& dir, const FitResult& fit) {
+  MakeDirectories(dir);
+  const double top = DistanceColorTop(fit.initial_distance);
+  for (const StageReport& stage : fit.stages) {
+    Mesh mesh = fit.fitted;
+    mesh.positions = stage.positions;
+    mesh.normals.resize(0, 3);
+    mesh.colors = MapValues(stage.distance, 0.0, top, Colormap::kTurbo);
+    char name[32];
+    std::snprintf(name, sizeof(name), "stage_%02d.ply", stage.stage);
+    WriteMesh((std::filesystem::path(dir) / name).string(), mesh);
+  }
+  ColorBarOptions bar;
+  bar.label = "distance to scan (scan units)";
+  WritePng((std::filesystem::path(dir) / "colorbar.png").string(),
+           ColorBar(Colormap::kTurbo, 0.0, top, bar));
+}
+
+void PrintReport(const FitResult& fit) {
+  std::printf("fit: %s energy, %s, template size %.4g (scan units)\n", fit.energy_name.c_str(),
+              fit.solver.c_str(), fit.template_size);
+  std::printf("  start   rms %.4g, %.1f%% of vertices paired\n", fit.initial_rms,
+              100.0 * fit.initial_accepted_fraction);
+  std::printf("  stage       ks       kb      kc  iters        rms  accepted      energy  seconds\n");
+  for (const StageReport& s : fit.stages) {
+    std::printf("  %5d %8.3f %8.3f %7.3f %6d %10.4g %8.1f%% %11.4g %8.3f\n", s.stage, s.ks, s.kb,
+                s.kc, s.iterations, s.rms, 100.0 * s.accepted_fraction, s.energy, s.seconds);
+  }
+  std::printf("  total: %d iterations, %.3f s (setup %.3f, pairs %.3f, solve %.3f); final rms "
+              "%.4g, %.1f%% paired; peak memory %.0f MB\n",
+              fit.iterations, fit.seconds, fit.setup_seconds, fit.pair_seconds, fit.solve_seconds,
+              fit.rms, 100.0 * fit.accepted_fraction, PeakMemoryMb());
+}
+
+int RunFit(const std::vector<std::string>& positional) {
+  if (!positional.empty()) ThrowExpected("facefit fit", "flags only", "'" + positional[0] + "'");
+  if (FLAGS_template.empty()) ThrowExpected("--template", "a template mesh path", "nothing");
+  if (FLAGS_scan.empty()) ThrowExpected("--scan", "a scan mesh path", "nothing");
+  if (FLAGS_out_mesh.empty()) ThrowExpected("--out_mesh", "an output mesh path", "nothing");
+  std::vector<std::string> inputs = {FLAGS_template, FLAGS_scan};
+  if (!FLAGS_transform.empty()) inputs.push_back(FLAGS_transform);
+  CheckOutputIsNotInput(FLAGS_out_mesh, inputs);
+  if (!FLAGS_out_metrics.empty()) CheckOutputIsNotInput(FLAGS_out_metrics, inputs);
+  MeshFormatOf(FLAGS_out_mesh);  // Refuse an unknown output extension before the work.
+
+  ShellFitOptions fit_options = ShellFitOptionsFromFlags();
+  fit_options.keep_stage_positions = !FLAGS_save_stages.empty();
+  const SicpOptions sicp_options = SicpOptionsFromFlags();
+
+  const Mesh template_mesh = ReadMesh(FLAGS_template);
+  const Mesh scan = ReadMesh(FLAGS_scan);
+  std::printf("facefit fit: template %s (%d vertices), scan %s (%d vertices)\n",
+              FLAGS_template.c_str(), template_mesh.num_vertices(), FLAGS_scan.c_str(),
+              scan.num_vertices());
+
+  nlohmann::json alignment;
+  Sim3 scan_from_template;
+  if (!FLAGS_transform.empty()) {
+    scan_from_template = ReadSim3Json(FLAGS_transform);
+    alignment["source"] = FLAGS_transform;
+    std::printf("alignment: from %s (scale %.6g)\n", FLAGS_transform.c_str(),
+                scan_from_template.scale);
+  } else {
+    const AlignResult align = Align(template_mesh, scan, sicp_options);
+    scan_from_template = align.scan_from_template;
+    alignment = AlignResultToJson(align);
+    alignment["source"] = "sicp";
+    std::printf("alignment: SICP, %d iterations, rms %.4g, scale %.6g, %.3f s%s\n",
+                align.iterations, align.rms_history.empty() ? 0.0 : align.rms_history.back(),
+                scan_from_template.scale, align.seconds, align.converged ? "" : " (not converged)");
+    if (!align.warning.empty()) std::printf("alignment warning: %s\n", align.warning.c_str());
+  }
+  alignment["scan_from_template"] = Sim3ToJson(scan_from_template);
+
+  const FitResult fit = Fit(template_mesh, scan, scan_from_template, fit_options);
+  PrintReport(fit);
+
+  WriteMesh(FLAGS_out_mesh, fit.fitted);
+  std::printf("wrote %s", FLAGS_out_mesh.c_str());
+  if (!FLAGS_save_stages.empty()) {
+    SaveStages(FLAGS_save_stages, fit);
+    std::printf(", %s/stage_*.ply", FLAGS_save_stages.c_str());
+  }
+  if (!FLAGS_out_metrics.empty()) {
+    nlohmann::json metrics = FitResultToJson(fit);
+    metrics["template"] = FLAGS_template;
+    metrics["scan"] = FLAGS_scan;
+    metrics["template_vertices"] = template_mesh.num_vertices();
+    metrics["scan_vertices"] = scan.num_vertices();
+    metrics["alignment"] = alignment;
+    metrics["normalization"] = ShellNormalizationName(fit_options.operators.normalization);
+    metrics["factorizations"] = fit.shell_system->num_factorizations();
+    metrics["factor_updates"] = fit.shell_system->num_updates();
+    metrics["peak_memory_mb"] = PeakMemoryMb();
+    metrics["units"] = "lengths in scan units, energies in scan units squared, times in seconds";
+    WriteFileAtomically(FLAGS_out_metrics, metrics.dump(2) + "\n");
+    std::printf(", %s", FLAGS_out_metrics.c_str());
+  }
+  std::printf("\n");
+  return 0;
+}
+
+}  // namespace
+
+FACEFIT_REGISTER_COMMAND("fit", "Align (SICP) and fit the template onto a scan (thin shell)",
+                         "--template=T.obj --scan=S.ply --out_mesh=F.obj [--out_metrics=M.json] "
+                         "[--transform=X.json] [--save_stages=DIR] [--flagfile=configs/paper.flags]",
+                         {"cmd_fit.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc",
+                          "template", "scan", "out_mesh"},
+                         RunFit);
+
+}  // namespace facefit::app

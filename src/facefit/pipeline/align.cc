@@ -1,0 +1,421 @@
+// Align: a robust start (init=global: hypotheses scored on a thinned scan cloud, the best refined
+// by a short robust SICP) followed by SICP iterations on the exact scan surface.
+#include "facefit/pipeline/align.h"
+
+#include <glog/logging.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include "facefit/correspond/pairs.h"
+#include "facefit/geometry/closest_point.h"
+#include "facefit/pipeline/align_search.h"
+#include "facefit/util/errors.h"
+#include "solvers/ceres/loss_registry.h"
+#include "solvers/ceres/sicp_problem.h"
+#include "solvers/closed_form/umeyama.h"
+
+namespace facefit {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+std::string Str(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+// A uniformly random subset of [0, n) of size min(count, n) (all when count == 0), sorted.
+std::vector<int> RandomSubset(int n, int count, std::uint64_t seed) {
+  std::vector<int> all(n);
+  std::iota(all.begin(), all.end(), 0);
+  if (count == 0 || count >= n) return all;
+  std::mt19937_64 rng(seed);
+  for (int i = 0; i < count; ++i) {
+    const int j = i + static_cast<int>(rng() % static_cast<std::uint64_t>(n - i));
+    std::swap(all[i], all[j]);
+  }
+  all.resize(count);
+  std::sort(all.begin(), all.end());
+  return all;
+}
+
+Points Rows(const Points& points, const std::vector<int>& indices) {
+  Points out(static_cast<int>(indices.size()), 3);
+  for (size_t k = 0; k < indices.size(); ++k) out.row(k) = points.row(indices[k]);
+  return out;
+}
+
+// The pairs of one SICP iteration, both directions stacked: residual i is
+// s R source_i + t - target_i (or its component along normal_i).
+struct PairSet {
+  Points source;        // Template frame.
+  Points target;        // Scan frame.
+  Points normal;        // Scan frame, unit.
+  Eigen::VectorXd weight;
+  int accepted = 0;
+  double rms = 0.0;     // Over accepted pairs, scan units.
+};
+
+struct Scene {
+  const AlignTemplate& tmpl;
+  const SurfaceIndex& scan;
+  const SurfaceIndex* template_surface;  // For symmetric pairs; may be null.
+  const ScanCloud& cloud;
+  const std::vector<std::uint64_t>& cloud_rank;  // A fixed random rank of every cloud point.
+};
+
+// Pairs at `pose`: sampled template vertices to the scan surface, and (symmetric) scan cloud
+// points around the template to the template surface.
+PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_sample,
+                       const Sim3& pose, const SicpOptions& options) {
+  const double h = pose.scale * scene.tmpl.radius;
+  PairOptions pair_options;
+  pair_options.max_normal_angle_deg = options.reject_normal_angle_deg;
+  pair_options.reject_scan_boundary = options.reject_boundary;
+  pair_options.max_distance = options.reject_distance * h;
+  pair_options.trim_fraction = options.trim_fraction;
+
+  const Points source = Rows(scene.tmpl.positions, template_sample);
+  const Points moved = pose.Apply(source);
+  const Pairs forward = FindPairs(moved, pose.Rotate(Rows(scene.tmpl.normals, template_sample)),
+                                  {}, scene.scan, pair_options);
+
+  Pairs backward;
+  Points backward_targets, backward_normals;
+  if (scene.template_surface != nullptr) {
+    // Scan points near the template: within its bounding radius (about 2 r_T) of its centroid.
+    const Eigen::Vector3d centre = pose * scene.tmpl.centroid;
+    std::vector<int> chosen = scene.cloud.WithinRadius(centre, 2.5 * h);
+    // The same scan points from one iteration to the next (lowest fixed random rank first), so
+    // the RMS does not jitter with the sample and the tolerance test means something.
+    const size_t count = std::min(chosen.size(), template_sample.size());
+    std::nth_element(chosen.begin(), chosen.begin() + count, chosen.end(),
+                     [&](int a, int b) { return scene.cloud_rank[a] < scene.cloud_rank[b]; });
+    chosen.resize(count);
+    std::sort(chosen.begin(), chosen.end());
+    backward_targets = Rows(scene.cloud.positions(), chosen);
+    backward_normals = Rows(scene.cloud.normals(), chosen);
+    // In the template's frame the closest point is the same (a similarity keeps closeness).
+    const Sim3 template_from_scan = pose.Inverse();
+    PairOptions back_options = pair_options;
+    back_options.max_distance = pair_options.max_distance / pose.scale;
+    // Scan points beyond the face (neck, hair, shoulders) meet the template at its boundary;
+    // those pairs are always rejected, whatever reject_boundary says.
+    back_options.reject_scan_boundary = true;
+    backward = FindPairs(template_from_scan.Apply(backward_targets),
+                         template_from_scan.Rotate(backward_normals), {}, *scene.template_surface,
+                         back_options);
+  }
+
+  const int nf = forward.size(), nb = backward.size();
+  PairSet set;
+  set.source.resize(nf + nb, 3);
+  set.target.resize(nf + nb, 3);
+  set.normal.resize(nf + nb, 3);
+  set.weight.resize(nf + nb);
+  double sum2 = 0.0;
+  for (int i = 0; i < nf; ++i) {
+    set.source.row(i) = source.row(i);
+    set.target.row(i) = forward.target.row(i);
+    set.normal.row(i) = forward.target_normal.row(i);
+    set.weight(i) = forward.weight(i);
+    if (forward.weight(i) > 0.0) sum2 += forward.distance(i) * forward.distance(i);
+  }
+  for (int j = 0; j < nb; ++j) {
+    set.source.row(nf + j) = backward.target.row(j);  // Closest point on the template.
+    set.target.row(nf + j) = backward_targets.row(j);
+    set.normal.row(nf + j) = backward_normals.row(j);
+    set.weight(nf + j) = backward.weight(j);
+    const double d = backward.distance(j) * pose.scale;
+    if (backward.weight(j) > 0.0) sum2 += d * d;
+  }
+  set.accepted = forward.NumAccepted() + backward.NumAccepted();
+  set.rms = set.accepted > 0 ? std::sqrt(sum2 / set.accepted) : 0.0;
+  return set;
+}
+
+// One similarity solve over fixed pairs. Returns false when the solver found the problem
+// degenerate.
+bool SolvePose(const PairSet& pairs, const SicpOptions& options, const ScaleBounds& bounds,
+               double h, Sim3* pose) {
+  const bool point_to_plane = options.residual == SicpResidual::kPointToPlane;
+  if (options.solver == SicpSolver::kCeres) {
+    SimilarityProblemOptions problem;
+    problem.point_to_plane = point_to_plane;
+    problem.loss = options.loss;
+    problem.loss_scale = options.loss_scale;
+    problem.residual_unit = h;
+    problem.estimate_scale = options.estimate_scale;
+    problem.min_scale = bounds.min_scale;
+    problem.max_scale = bounds.max_scale;
+    problem.max_num_iterations = 50;
+    // Tight enough that the pose is the exact optimum of the iteration's pairs to ~1e-8, as the
+    // closed form's is, so the two solvers follow the same SICP iterations.
+    problem.function_tolerance = 1e-15;
+    problem.gradient_tolerance = 1e-15;
+    problem.parameter_tolerance = 1e-12;
+    const SimilarityProblemResult result =
+        SolveSimilarityProblem(pairs.source, pairs.target, pairs.normal, pairs.weight, *pose, problem);
+    if (!result.usable) return false;
+    *pose = result.target_from_source;
+    return true;
+  }
+  // Closed form: the loss by one reweighting per iteration (IRLS across SICP iterations).
+  Eigen::VectorXd weights = pairs.weight;
+  const std::unique_ptr<ceres::LossFunction> loss =
+      CreateLoss(options.loss, options.loss_scale, "loss");
+  if (loss != nullptr) {
+    const Points residual = pose->Apply(pairs.source) - pairs.target;
+    for (int i = 0; i < weights.size(); ++i) {
+      if (weights(i) == 0.0) continue;
+      const double r = point_to_plane ? residual.row(i).dot(pairs.normal.row(i))
+                                      : residual.row(i).norm();
+      weights(i) *= LossWeight(loss.get(), weights(i) * r * r / (h * h));
+    }
+  }
+  if (point_to_plane) {
+    PointToPlaneSolveOptions solve;
+    solve.max_steps = 3;
+    solve.estimate_scale = options.estimate_scale;
+    solve.bounds = bounds;
+    return EstimateSimilarityPointToPlane(pairs.source, pairs.target, pairs.normal, weights, solve,
+                                          pose);
+  }
+  // Without scale estimation the scale is 1 throughout (SicpOptions::estimate_scale).
+  return EstimateSimilarityPointToPoint(pairs.source, pairs.target, weights, bounds,
+                                        options.estimate_scale, pose);
+}
+
+struct StageResult {
+  Sim3 pose;
+  std::vector<SicpIterationReport> history;
+  bool converged = false;
+  std::string warning;
+};
+
+// SICP iterations from `start` on the exact scan surface.
+StageResult RunSicp(const Scene& scene, const std::vector<int>& template_sample, const Sim3& start,
+                    const SicpOptions& options) {
+  StageResult stage;
+  stage.pose = start;
+  ScaleBounds bounds;
+  bounds.min_scale = options.min_scale_ratio * start.scale;
+  bounds.max_scale = options.max_scale_ratio * start.scale;
+  const int min_pairs = std::max(10, static_cast<int>(0.02 * template_sample.size()));
+  for (int k = 0; k < options.max_iterations; ++k) {
+    const double h = stage.pose.scale * scene.tmpl.radius;
+    const PairSet pairs =
+        FindAlignPairs(scene, template_sample, stage.pose, options);
+    SicpIterationReport report;
+    report.rms = pairs.rms;
+    report.accepted = pairs.accepted;
+    report.pairs = static_cast<int>(pairs.weight.size());
+    if (pairs.accepted < min_pairs) {
+      stage.warning = "only " + std::to_string(pairs.accepted) + " of " +
+                      std::to_string(report.pairs) +
+                      " pairs accepted at iteration " + std::to_string(k) +
+                      ": the template lies off the scan (diverged)";
+      report.scale = stage.pose.scale;
+      stage.history.push_back(report);
+      return stage;
+    }
+    // Converged when the RMS barely changed from either of the last two iterations: the second
+    // catches the two-state cycles of a pair switching in and out of a rejection rule.
+    bool converged = false;
+    for (size_t back = 1; back <= 2 && back <= stage.history.size(); ++back) {
+      const double previous = stage.history[stage.history.size() - back].rms;
+      converged = converged ||
+                  (previous > 0.0 && std::abs(pairs.rms - previous) / previous < options.tolerance);
+    }
+    if (converged) {
+      report.scale = stage.pose.scale;
+      stage.history.push_back(report);
+      stage.converged = true;
+      break;
+    }
+    Sim3 next = stage.pose;
+    if (!SolvePose(pairs, options, bounds, h, &next) || !next.rotation.allFinite() ||
+        !next.translation.allFinite() || !(next.scale > 0.0) || !std::isfinite(next.scale)) {
+      stage.warning = "the similarity solve failed at iteration " + std::to_string(k) +
+                      " (degenerate pairs)";
+      report.scale = stage.pose.scale;
+      stage.history.push_back(report);
+      return stage;
+    }
+    report.scale = next.scale;
+    report.rotation_step_deg = RotationAngleDeg(stage.pose.rotation, next.rotation);
+    stage.history.push_back(report);
+    stage.pose = next;
+  }
+  if (!stage.converged) {
+    stage.warning = "no convergence in " + std::to_string(options.max_iterations) +
+                    " iterations (relative RMS change still above " + Str(options.tolerance) + ")";
+  }
+  return stage;
+}
+
+// Flags a scale that collapsed toward zero or ran away: at a bound, below a quarter of the start
+// and still shrinking, or a factor 1000 from the start.
+std::string ScaleWarning(const Sim3& start, const StageResult& stage, const SicpOptions& options) {
+  if (!options.estimate_scale) return "";
+  const double ratio = stage.pose.scale / start.scale;
+  if (options.min_scale_ratio > 0.0 && ratio <= options.min_scale_ratio * (1.0 + 1e-6)) {
+    return "the scale reached its lower bound (" + Str(options.min_scale_ratio) +
+           " x the start): the template is collapsing toward zero size";
+  }
+  if (std::isfinite(options.max_scale_ratio) &&
+      ratio >= options.max_scale_ratio * (1.0 - 1e-6)) {
+    return "the scale reached its upper bound (" + Str(options.max_scale_ratio) +
+           " x the start): the template is growing away from the scan";
+  }
+  if (ratio < 1e-3) return "the scale collapsed toward zero (" + Str(ratio) + " x the start)";
+  if (ratio > 1e3) return "the scale diverged (" + Str(ratio) + " x the start)";
+  const size_t n = stage.history.size();
+  if (ratio < 0.25 && n >= 2 && stage.history[n - 1].scale < stage.history[n - 2].scale) {
+    return "the scale is collapsing toward zero (" + Str(ratio) +
+           " x the start and still shrinking)";
+  }
+  return "";
+}
+
+}  // namespace
+
+SicpInit ParseSicpInit(const std::string& name, const std::string& where) {
+  if (name == "centroid") return SicpInit::kCentroid;
+  if (name == "global") return SicpInit::kGlobal;
+  ThrowExpected(where, "one of centroid|global", "'" + name + "'");
+}
+SicpSolver ParseSicpSolver(const std::string& name, const std::string& where) {
+  if (name == "closed_form") return SicpSolver::kClosedForm;
+  if (name == "ceres") return SicpSolver::kCeres;
+  ThrowExpected(where, "one of closed_form|ceres", "'" + name + "'");
+}
+SicpResidual ParseSicpResidual(const std::string& name, const std::string& where) {
+  if (name == "point_to_point") return SicpResidual::kPointToPoint;
+  if (name == "point_to_plane") return SicpResidual::kPointToPlane;
+  ThrowExpected(where, "one of point_to_point|point_to_plane", "'" + name + "'");
+}
+std::string ToString(SicpInit init) { return init == SicpInit::kCentroid ? "centroid" : "global"; }
+std::string ToString(SicpSolver solver) {
+  return solver == SicpSolver::kClosedForm ? "closed_form" : "ceres";
+}
+std::string ToString(SicpResidual residual) {
+  return residual == SicpResidual::kPointToPoint ? "point_to_point" : "point_to_plane";
+}
+
+void SicpOptions::Check() const {
+  const std::string where = "SicpOptions.";
+  if (!(init_max_rotation_deg >= 0.0 && init_max_rotation_deg <= 180.0)) {
+    ThrowExpected(where + "init_max_rotation_deg", "a value in [0, 180] degrees",
+                  Str(init_max_rotation_deg));
+  }
+  if (!IsLossName(loss)) CreateLoss(loss, 1.0, where + "loss");  // Throws, listing valid names.
+  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) {
+    ThrowExpected(where + "loss_scale", "a positive fraction of the template size", Str(loss_scale));
+  }
+  if (max_iterations < 1) {
+    ThrowExpected(where + "max_iterations", ">= 1", std::to_string(max_iterations));
+  }
+  if (!(tolerance >= 0.0) || !std::isfinite(tolerance)) {
+    ThrowExpected(where + "tolerance", ">= 0", Str(tolerance));
+  }
+  if (!(min_scale_ratio > 0.0 && min_scale_ratio <= 1.0 && max_scale_ratio >= 1.0)) {
+    ThrowExpected(where + "min_scale_ratio,max_scale_ratio", "0 < lo <= 1 <= hi",
+                  Str(min_scale_ratio) + "," + Str(max_scale_ratio));
+  }
+  if (!(trim_fraction >= 0.0 && trim_fraction < 1.0)) {
+    ThrowExpected(where + "trim_fraction", "a value in [0, 1)", Str(trim_fraction));
+  }
+  if (!(reject_normal_angle_deg > 0.0 && reject_normal_angle_deg <= 180.0)) {
+    ThrowExpected(where + "reject_normal_angle_deg", "a value in (0, 180] degrees",
+                  Str(reject_normal_angle_deg));
+  }
+  if (!(reject_distance >= 0.0) || !std::isfinite(reject_distance)) {
+    ThrowExpected(where + "reject_distance", ">= 0 (a fraction of the template size; 0 disables)",
+                  Str(reject_distance));
+  }
+  if (sample < 0) ThrowExpected(where + "sample", ">= 0 (0 = all vertices)", std::to_string(sample));
+}
+
+Sim3 CentroidStart(const Mesh& template_mesh, const Mesh& scan, bool estimate_scale) {
+  const Eigen::RowVector3d p_bar = template_mesh.positions.colwise().mean();
+  const Eigen::RowVector3d q_bar = scan.positions.colwise().mean();
+  const double p_spread = (template_mesh.positions.rowwise() - p_bar).rowwise().norm().mean();
+  const double q_spread = (scan.positions.rowwise() - q_bar).rowwise().norm().mean();
+  Sim3 start;
+  start.scale = estimate_scale && p_spread > 0.0 ? q_spread / p_spread : 1.0;
+  start.translation = q_bar.transpose() - start.scale * p_bar.transpose();
+  return start;
+}
+
+AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions& options) {
+  const auto begin = std::chrono::steady_clock::now();
+  options.Check();
+  if (scan.num_triangles() == 0) {
+    ThrowExpected("scan", "a mesh with triangles",
+                  std::to_string(scan.num_vertices()) + " vertices and no triangles");
+  }
+  const AlignTemplate tmpl = MakeAlignTemplate(template_mesh);
+
+  auto index_begin = std::chrono::steady_clock::now();
+  const SurfaceIndex scan_surface(scan);
+  std::unique_ptr<SurfaceIndex> template_surface;
+  if (options.symmetric) template_surface = std::make_unique<SurfaceIndex>(template_mesh);
+  // The cloud's voxel: 1/100 of the scan's RMS radius, far below the search's tolerances
+  // (a twentieth of the template size) yet a tenth or less of a 100k-vertex scan.
+  const Eigen::RowVector3d q_bar = scan.positions.colwise().mean();
+  const double scan_radius =
+      std::sqrt((scan.positions.rowwise() - q_bar).rowwise().squaredNorm().mean());
+  const ScanCloud cloud(scan.positions, scan_surface.vertex_normals(), scan_radius / 100.0);
+  AlignResult result;
+  result.index_seconds = Seconds(index_begin);
+  result.template_radius = tmpl.radius;
+
+  const Sim3 centroid_start = CentroidStart(template_mesh, scan, options.estimate_scale);
+  Sim3 start = centroid_start;
+  const auto search_begin = std::chrono::steady_clock::now();
+  if (options.init == SicpInit::kGlobal) {
+    const GlobalSearchResult search = GlobalSearch(tmpl, cloud, centroid_start, options);
+    start = search.scan_from_template;
+    result.hypotheses = search.hypotheses;
+    VLOG(1) << "global search: " << search.hypotheses << " hypotheses, best inlier fraction "
+            << search.score << ", scale " << start.scale;
+  }
+  result.initial_scan_from_template = start;
+  result.search_seconds = Seconds(search_begin);
+
+  const std::vector<int> template_sample =
+      RandomSubset(tmpl.positions.rows(), options.sample, options.seed);
+  std::vector<std::uint64_t> cloud_rank(cloud.size());
+  std::mt19937_64 rank_rng(options.seed + 2);
+  for (std::uint64_t& rank : cloud_rank) rank = rank_rng();
+  const Scene scene{tmpl, scan_surface, template_surface.get(), cloud, cloud_rank};
+  StageResult stage = RunSicp(scene, template_sample, start, options);
+  result.scan_from_template = stage.pose;
+  result.history = stage.history;
+  for (const SicpIterationReport& report : stage.history) result.rms_history.push_back(report.rms);
+  result.iterations = static_cast<int>(stage.history.size());
+  result.warning = stage.warning;
+  const std::string scale_warning = ScaleWarning(start, stage, options);
+  if (!scale_warning.empty()) {
+    result.warning += (result.warning.empty() ? "" : "; ") + scale_warning;
+  }
+  result.converged = stage.converged && result.warning.empty();
+  result.inlier_fraction =
+      InlierFraction(tmpl, RandomSubset(tmpl.positions.rows(), 1000, options.seed + 3), cloud,
+                     stage.pose, 0.05);
+  result.seconds = Seconds(begin);
+  return result;
+}
+
+}  // namespace facefit

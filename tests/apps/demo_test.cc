@@ -1,0 +1,119 @@
+// facefit demo: the whole pipeline runs, the report's pictures are real images, the headline
+// numbers are printed and sane.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "facefit/io/image.h"
+#include "support/test_data.h"
+
+namespace facefit {
+namespace {
+namespace fs = std::filesystem;
+using testing::FacefitBinary;
+using testing::RunCommand;
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Distinct colours and the standard deviation of the grey level: a flat or nearly flat picture
+// (a failed render) has few colours and almost no spread.
+void ExpectRealImage(const fs::path& path) {
+  const Image image = ReadImage(path.string());
+  ASSERT_GE(image.channels, 3) << path;
+  std::set<int> colors;
+  double sum = 0, sum2 = 0;
+  const int n = image.width * image.height;
+  for (int y = 0; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x) {
+      const std::uint8_t* p = image.at(x, y);
+      colors.insert((p[0] << 16) | (p[1] << 8) | p[2]);
+      const double grey = (p[0] + p[1] + p[2]) / 3.0;
+      sum += grey;
+      sum2 += grey * grey;
+    }
+  }
+  const double deviation = std::sqrt(std::max(0.0, sum2 / n - (sum / n) * (sum / n)));
+  // Legends and colour bars are mostly white with a few colours; renders have hundreds.
+  const bool legend = path.filename().string().find("legend") != std::string::npos ||
+                      path.filename().string().find("colorbar") != std::string::npos;
+  EXPECT_GT(static_cast<int>(colors.size()), legend ? 4 : 50) << path;
+  EXPECT_GT(deviation, 5.0) << path;
+}
+
+TEST(Demo, RunsThePipelineAndWritesARealReport) {
+  const std::string dir = testing::MakeTempDir("demo");
+  std::string out;
+  // A small template keeps the test near ten seconds; the default demo uses 6000 vertices.
+  ASSERT_EQ(RunCommand(FacefitBinary() + " demo --out_dir=" + dir +
+                           " --demo_real=off --demo_template_vertices=2500 --report_supersample=1",
+                       &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("alignment vs truth: rotation"), std::string::npos) << out;
+  EXPECT_NE(out.find("fit vs ground truth, all"), std::string::npos) << out;
+  EXPECT_NE(out.find("real scan skipped"), std::string::npos) << out;
+
+  const fs::path run = fs::path(dir) / "synthetic";
+  const fs::path page = run / "report" / "index.html";
+  ASSERT_TRUE(fs::is_regular_file(page));
+  ASSERT_TRUE(fs::is_regular_file(fs::path(dir) / "index.html"));
+  const std::string html = ReadText(page);
+  const std::regex link("(?:src|href)=\"([^\"#][^\"]*)\"");
+  int pngs = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), link); it != std::sregex_iterator(); ++it) {
+    const fs::path target = page.parent_path() / (*it)[1].str();
+    ASSERT_TRUE(fs::is_regular_file(target)) << target;
+    if (target.extension() == ".png" && html.find("src=\"" + (*it)[1].str() + "\"") != std::string::npos) {
+      ExpectRealImage(target);
+      ++pngs;
+    }
+  }
+  EXPECT_GT(pngs, 25);
+
+  // The numbers exist and are finite; the loose bounds catch a broken pipeline, not a slightly
+  // worse one: a fit whose mean vertex error exceeds 10 % of the face width (~14 mm) has failed.
+  const nlohmann::json metrics = nlohmann::json::parse(ReadText(run / "report" / "metrics.json"));
+  ASSERT_TRUE(metrics.contains("vertex_error")) << metrics.dump();
+  ASSERT_TRUE(metrics.contains("alignment_error")) << metrics.dump();
+  const double width = metrics["face_width"].get<double>();
+  EXPECT_GT(width, 0.0);
+  EXPECT_LT(metrics["vertex_error"]["mean"].get<double>(), 0.10 * width) << metrics.dump();
+  EXPECT_LT(metrics["alignment_error"]["rotation_deg"].get<double>(), 10.0) << metrics.dump();
+}
+
+TEST(Demo, RunsOnTheRealScanWhenTheDataIsThere) {
+  FACEFIT_REQUIRE_SHARED_DATA();
+  const std::string dir = testing::MakeTempDir("demo-real");
+  std::string out;
+  ASSERT_EQ(RunCommand(FacefitBinary() + " demo --out_dir=" + dir + " --demo_synthetic=false --demo_real=on --demo_data_dir=" +
+                           testing::SharedDataDir() + " --report_supersample=1",
+                       &out),
+            0)
+      << out;
+  const fs::path page = fs::path(dir) / "meshmonk" / "report" / "index.html";
+  ASSERT_TRUE(fs::is_regular_file(page)) << out;
+  ExpectRealImage(fs::path(dir) / "meshmonk" / "report" / "overlay_nonrigid_front.png");
+}
+
+TEST(Demo, BadFlagsAreExit2) {
+  std::string out;
+  EXPECT_EQ(RunCommand(FacefitBinary() + " demo --demo_real=maybe", &out), 2) << out;
+  EXPECT_EQ(RunCommand(FacefitBinary() + " demo --demo_real=on --demo_data_dir=/nonexistent", &out), 2) << out;
+  EXPECT_NE(out.find("--demo_data_dir"), std::string::npos) << out;
+  EXPECT_EQ(RunCommand(FacefitBinary() + " demo --demo_synthetic=false --demo_real=off", &out), 2) << out;
+}
+
+}  // namespace
+}  // namespace facefit

@@ -1,0 +1,258 @@
+#include "facefit/pipeline/align.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "facefit/synth/face_model.h"
+#include "facefit/synth/synth_case.h"
+#include "facefit/util/errors.h"
+#include "solvers/closed_form/umeyama.h"
+#include "support/test_data.h"
+
+namespace facefit {
+namespace {
+
+// The brief's success criterion of an automatic alignment.
+constexpr double kMaxRotationErrorDeg = 2.0;
+constexpr double kMaxScaleError = 0.02;
+constexpr double kMaxTranslationError = 0.02;  // Of the face width, at the template's centroid.
+
+// A 3000-vertex synthetic face template (mm), built once: a face-shaped surface with no
+// symmetry a rigid fit could slide along, and no shared data needed.
+const Mesh& FaceTemplate() {
+  static const Mesh mesh = [] {
+    TemplateOptions options;
+    options.target_vertices = 3000;
+    return MakeFaceTemplate(options, nullptr);
+  }();
+  return mesh;
+}
+
+double Width(const Mesh& mesh) {
+  return mesh.positions.col(0).maxCoeff() - mesh.positions.col(0).minCoeff();
+}
+
+struct PoseError {
+  double rotation_deg, scale, translation;
+};
+
+PoseError Error(const Sim3& truth, const Sim3& estimate, const Mesh& template_mesh) {
+  const Eigen::Vector3d centroid = template_mesh.positions.colwise().mean().transpose();
+  return {RotationAngleDeg(truth.rotation, estimate.rotation),
+          std::abs(estimate.scale / truth.scale - 1.0),
+          (estimate * centroid - truth * centroid).norm() / (truth.scale * Width(template_mesh))};
+}
+
+void ExpectSuccess(const PoseError& error) {
+  EXPECT_LT(error.rotation_deg, kMaxRotationErrorDeg);
+  EXPECT_LT(error.scale, kMaxScaleError);
+  EXPECT_LT(error.translation, kMaxTranslationError);
+}
+
+Sim3 Similarity(double scale, double angle_deg, const Eigen::Vector3d& axis,
+                const Eigen::Vector3d& translation) {
+  Sim3 sim;
+  sim.scale = scale;
+  sim.rotation = Eigen::AngleAxisd(angle_deg * M_PI / 180.0, axis.normalized()).toRotationMatrix();
+  sim.translation = translation;
+  return sim;
+}
+
+TEST(Align, RecoversAKnownSimilarityOfTheTemplateItself) {
+  const Mesh& tmpl = FaceTemplate();
+  // Scales over six decades, rotations up to 30 degrees about assorted axes.
+  const Sim3 truths[] = {
+      Similarity(1e-3, 25.0, {1, 2, 3}, {0.3, -0.1, 2.0}),
+      Similarity(0.1, 12.0, {0, 1, 0}, {-5.0, 3.0, -40.0}),
+      Similarity(37.0, 30.0, {-1, 0.5, 0.2}, {1e3, 2e3, -5e2}),
+      Similarity(1e3, 5.0, {0.2, -1, 1}, {1e4, 0.0, 3e4}),
+  };
+  for (const Sim3& truth : truths) {
+    Mesh scan = tmpl;
+    scan.positions = truth.Apply(tmpl.positions);
+    const AlignResult result = Align(tmpl, scan, SicpOptions());
+    SCOPED_TRACE("scale " + std::to_string(truth.scale));
+    // The scan is the template itself, so the pose is exact up to the stopping tolerance.
+    const PoseError error = Error(truth, result.scan_from_template, tmpl);
+    EXPECT_LT(error.rotation_deg, 0.05);
+    EXPECT_LT(error.scale, 1e-3);
+    EXPECT_LT(error.translation, 1e-3);
+    EXPECT_TRUE(result.converged) << result.warning;
+    EXPECT_GT(result.inlier_fraction, 0.95);
+  }
+}
+
+TEST(Align, InvariantToTheScanUnit) {
+  const Mesh& tmpl = FaceTemplate();
+  FaceModel model([] {
+    TemplateOptions options;
+    options.target_vertices = 3000;
+    return options;
+  }());
+  SynthFaceOptions face;
+  face.mean_identity = true;
+  CaseOptions case_options;
+  case_options.scanner.rows = 240;  // A quarter of the FRGC image keeps the test fast.
+  case_options.scanner.cols = 320;
+  case_options.scanner.pixel_size_mm = 1.3;
+  const ScanCase scan_case = MakeSynthScanCase(model, face, case_options, 5);
+  const AlignResult reference = Align(tmpl, scan_case.scan, SicpOptions());
+  for (const double factor : {1e-3, 1e3}) {
+    Mesh scan = scan_case.scan;
+    scan.positions *= factor;
+    const AlignResult scaled = Align(tmpl, scan, SicpOptions());
+    // Everything in Align is relative to the template's size in scan units, so only rounding
+    // (and the order of equal-score hypotheses, which it keeps) can tell the two apart.
+    EXPECT_NEAR(scaled.scan_from_template.scale / (factor * reference.scan_from_template.scale),
+                1.0, 1e-6);
+    EXPECT_LT(RotationAngleDeg(scaled.scan_from_template.rotation,
+                               reference.scan_from_template.rotation),
+              1e-4);
+    EXPECT_EQ(scaled.iterations, reference.iterations);
+  }
+}
+
+TEST(Align, SurvivesScalpNeckShouldersHolesNoiseAndRotation) {
+  const Mesh& tmpl = FaceTemplate();
+  TemplateOptions template_options;
+  template_options.target_vertices = 3000;
+  const FaceModel model(template_options);
+  SynthFaceOptions face;
+  face.mean_identity = true;  // The template's own shape: the true similarity is exact.
+  face.expression = {{"smile_left", 0.6}};
+  const char* units[] = {"mm", "cm", "m"};
+  for (int seed = 1; seed <= 3; ++seed) {
+    CaseOptions case_options;  // 30 degree rotations, scalp, hair, ears, neck, shoulders.
+    case_options.unit = units[seed - 1];
+    case_options.scale_ratio = seed == 2 ? 1e-3 : 7.0;
+    const ScanCase scan_case = MakeSynthScanCase(model, face, case_options, seed);
+    const AlignResult result = Align(tmpl, scan_case.scan, SicpOptions());
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    ExpectSuccess(Error(scan_case.scan_from_template, result.scan_from_template, tmpl));
+    EXPECT_TRUE(result.converged) << result.warning;
+  }
+}
+
+TEST(Align, CentroidStartIsEquationThree) {
+  Mesh a = testing::MakeGrid(4, 3, 2.0, 1.0);
+  Mesh b = testing::MakeSphere(6, 8, 5.0);
+  b.positions.rowwise() += Eigen::RowVector3d(1, 2, 3);
+  const Sim3 start = CentroidStart(a, b, true);
+  const Eigen::RowVector3d p_bar = a.positions.colwise().mean();
+  const Eigen::RowVector3d q_bar = b.positions.colwise().mean();
+  const double s0 = (b.positions.rowwise() - q_bar).rowwise().norm().mean() /
+                    (a.positions.rowwise() - p_bar).rowwise().norm().mean();
+  EXPECT_NEAR(start.scale, s0, 1e-12);
+  EXPECT_TRUE(start.rotation.isIdentity());
+  EXPECT_LT((start * p_bar.transpose() - q_bar.transpose()).norm(), 1e-12);
+  EXPECT_EQ(CentroidStart(a, b, false).scale, 1.0);
+}
+
+// The paper's SICP as written: eq. 3, point-to-point, no rejection, closed form.
+SicpOptions PaperOptions() {
+  SicpOptions options;
+  options.init = SicpInit::kCentroid;
+  options.residual = SicpResidual::kPointToPoint;
+  options.loss = "none";
+  options.reject_distance = 0.0;
+  options.reject_normal_angle_deg = 180.0;
+  options.reject_boundary = false;
+  options.symmetric = false;
+  options.min_scale_ratio = 1e-9;
+  options.max_scale_ratio = std::numeric_limits<double>::infinity();
+  options.sample = 0;
+  options.max_iterations = 100;
+  return options;
+}
+
+TEST(Align, PlainSicpRmsNeverIncreases) {
+  // Classic ICP: re-pairing cannot raise the error and the exact solve cannot either.
+  const Mesh& tmpl = FaceTemplate();
+  Mesh scan = tmpl;
+  scan.positions = Similarity(2.0, 10.0, {1, 1, 0}, {3, 1, 2}).Apply(tmpl.positions);
+  SicpOptions options = PaperOptions();
+  options.max_iterations = 20;
+  options.tolerance = 0.0;
+  const AlignResult result = Align(tmpl, scan, options);
+  ASSERT_GE(result.rms_history.size(), 2u);
+  for (size_t k = 1; k < result.rms_history.size(); ++k) {
+    EXPECT_LE(result.rms_history[k], result.rms_history[k - 1] * (1.0 + 1e-12)) << k;
+  }
+}
+
+TEST(Align, ClosedFormAndCeresFollowTheSameIterations) {
+  // With point-to-point pairs and no loss, every iteration solves the same least-squares
+  // problem; the twins' solutions agree to ~1e-10, far below what changes a closest point.
+  const Mesh& tmpl = FaceTemplate();
+  Mesh scan = tmpl;
+  scan.positions = Similarity(0.01, 8.0, {0, 1, 1}, {0.1, 0.2, 0.3}).Apply(tmpl.positions);
+  SicpOptions options = PaperOptions();
+  options.max_iterations = 15;
+  options.tolerance = 0.0;
+  const AlignResult closed_form = Align(tmpl, scan, options);
+  options.solver = SicpSolver::kCeres;
+  const AlignResult ceres = Align(tmpl, scan, options);
+  ASSERT_EQ(closed_form.rms_history.size(), ceres.rms_history.size());
+  for (size_t k = 0; k < ceres.rms_history.size(); ++k) {
+    EXPECT_NEAR(ceres.rms_history[k] / closed_form.rms_history[k], 1.0, 1e-6) << k;
+  }
+  EXPECT_NEAR(ceres.scan_from_template.scale / closed_form.scan_from_template.scale, 1.0, 1e-6);
+}
+
+TEST(Align, ReportsAScaleCollapseInsteadOfHidingIt) {
+  // A face template on a large plane: plain SICP shrinks the template onto the plane, the
+  // degenerate case of method.md section 1.
+  const Mesh& tmpl = FaceTemplate();
+  Mesh plane = testing::MakeGrid(40, 40, 2000.0, 2000.0);
+  plane.positions.rowwise() -= Eigen::RowVector3d(1000.0, 1000.0, 0.0);
+  SicpOptions options = PaperOptions();
+  AlignResult result = Align(tmpl, plane, options);
+  EXPECT_FALSE(result.converged);
+  EXPECT_NE(result.warning.find("collapsing"), std::string::npos) << result.warning;
+  // With ICPBS bounds it stops at the bound, and says so.
+  options.min_scale_ratio = 0.5;
+  options.max_scale_ratio = 2.0;
+  result = Align(tmpl, plane, options);
+  EXPECT_FALSE(result.converged);
+  EXPECT_NE(result.warning.find("lower bound"), std::string::npos) << result.warning;
+}
+
+TEST(SicpOptions, CheckNamesTheBadField) {
+  auto expect_field = [](SicpOptions options, const std::string& field) {
+    try {
+      options.Check();
+      ADD_FAILURE() << "no InputError for " << field;
+    } catch (const InputError& error) {
+      EXPECT_NE(std::string(error.what()).find(field), std::string::npos) << error.what();
+    }
+  };
+  SicpOptions options;
+  EXPECT_NO_THROW(options.Check());
+  options.loss = "l1";
+  expect_field(options, "loss");
+  options = SicpOptions();
+  options.loss_scale = 0.0;
+  expect_field(options, "loss_scale");
+  options = SicpOptions();
+  options.min_scale_ratio = 1.5;
+  expect_field(options, "min_scale_ratio");
+  options = SicpOptions();
+  options.trim_fraction = 1.0;
+  expect_field(options, "trim_fraction");
+  options = SicpOptions();
+  options.reject_normal_angle_deg = 0.0;
+  expect_field(options, "reject_normal_angle_deg");
+  options = SicpOptions();
+  options.sample = -1;
+  expect_field(options, "sample");
+  options = SicpOptions();
+  options.max_iterations = 0;
+  expect_field(options, "max_iterations");
+  EXPECT_THROW(ParseSicpSolver("lm", "--solver"), InputError);
+  EXPECT_EQ(ParseSicpResidual("point_to_plane", "r"), SicpResidual::kPointToPlane);
+}
+
+}  // namespace
+}  // namespace facefit
