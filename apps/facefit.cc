@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <set>
@@ -65,6 +66,25 @@ void PrintCommandHelp(const Command& command) {
   std::cout << "\nCommon: --flagfile=FILE (a preset from configs/), --v=1 (verbose reports).\n";
 }
 
+// Throws InputError naming file and line for a flag name no command defines.
+void CheckFlagfileNames(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const size_t start = line.find_first_not_of(" \t");
+    if (start == std::string::npos || line[start] != '-') continue;
+    std::string name = line.substr(line.find_first_not_of('-', start));
+    name = name.substr(0, name.find_first_of("= \t\r"));
+    gflags::CommandLineFlagInfo info;
+    const bool known = gflags::GetCommandLineFlagInfo(name.c_str(), &info) ||
+                       (name.rfind("no", 0) == 0 &&
+                        gflags::GetCommandLineFlagInfo(name.substr(2).c_str(), &info));
+    if (!known) {
+      throw InputError(path + ":" + std::to_string(number) + ": unknown flag --" + name);
+    }
+  }
+}
+
 // Parses `--name=value`, `--name value`, `--flag`, `--noflag` and `--flagfile=F`. gflags' own
 // parser exits with code 1 on a bad flag; we need one message and code 2.
 std::vector<std::string> ParseFlags(const Command& command, const std::vector<std::string>& args,
@@ -121,7 +141,9 @@ std::vector<std::string> ParseFlags(const Command& command, const std::vector<st
       if (!std::filesystem::is_regular_file(value)) {
         ThrowExpected("--flagfile", "a readable flags file", "'" + value + "' (no such file)");
       }
-      // Flags of other commands in a shared preset are fine; unknown names are not.
+      // Flags of other commands in a shared preset are fine; unknown names are not (gflags
+      // itself skips them silently).
+      CheckFlagfileNames(value);
       if (!gflags::ReadFromFlagsFile(value, program, /*errors_are_fatal=*/false)) {
         throw InputError(value + ": bad flags file (gflags' message above names the line)");
       }
