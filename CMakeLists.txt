@@ -12,6 +12,10 @@ option(FACEFIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 if(FACEFIT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan, Eigen switches to its own aligned allocator (Eigen/src/Core/util/Memory.h), whose
+  # blocks the prebuilt libceres (plain malloc) cannot free, and vice versa: heap-buffer-overflow
+  # reports in every GradientChecker test. glibc's malloc already gives Eigen's 16-byte alignment.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # libFuzzer targets of tests/fuzz (clang only). Every library gets ASan+UBSan and the fuzzer's

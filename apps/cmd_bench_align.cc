@@ -24,6 +24,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -148,6 +149,7 @@ struct BenchCase {
 
 struct Outcome {
   double rotation_deg = 0.0, scale = 0.0, translation = 0.0, seconds = 0.0;
+  double cpu_seconds = 0.0;  // Process CPU time of the Align call (all threads).
   bool success = false;
 };
 
@@ -407,13 +409,17 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     case_sets.push_back(c.set);
     scan_vertices.push_back(c.scan.num_vertices());
     for (size_t k = 0; k < configs.size(); ++k) {
-      const Outcome outcome = Score(c, Align(*c.template_mesh, c.scan, configs[k].options));
+      const std::clock_t cpu_begin = std::clock();
+      Outcome outcome = Score(c, Align(*c.template_mesh, c.scan, configs[k].options));
+      outcome.cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
       outcomes[k].push_back(outcome);
       VLOG(1) << c.name << " " << configs[k].name << ": rotation " << outcome.rotation_deg
               << " deg, scale " << outcome.scale << ", translation " << outcome.translation
               << ", " << outcome.seconds << " s" << (outcome.success ? "" : "  FAIL");
     }
+    const std::clock_t cpu_begin = std::clock();
     reference.push_back(Score(c, Align(*c.template_mesh, c.true_face, SicpOptions())));
+    reference.back().cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
   }
 
   std::cout << "facefit bench-align: " << source.size() << " cases (" << FLAGS_bench_align_per_set
@@ -425,9 +431,9 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   std::cout << "| config | ";
   for (const std::string& set : source.sets()) std::cout << set << " | ";
   std::cout << "all | median rot (deg) | median scale (%) | median centroid (% width) | median "
-               "time (s) | p90 time (s) |\n|---|";
+               "time (s) | p90 time (s) | median CPU (s) |\n|---|";
   for (size_t s = 0; s <= source.sets().size(); ++s) std::cout << "---|";
-  std::cout << "---|---|---|---|---|\n";
+  std::cout << "---|---|---|---|---|---|\n";
   auto print_row = [&](const std::string& name, const std::vector<Outcome>& rows) {
     std::cout << "| " << name << " | ";
     int all_success = 0;
@@ -441,17 +447,18 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
       all_success += success;
       std::cout << success << "/" << count << " | ";
     }
-    std::vector<double> rotation, scale, translation, seconds;
+    std::vector<double> rotation, scale, translation, seconds, cpu;
     for (const Outcome& o : rows) {
       rotation.push_back(o.rotation_deg);
       scale.push_back(100.0 * o.scale);
       translation.push_back(100.0 * o.translation);
       seconds.push_back(o.seconds);
+      cpu.push_back(o.cpu_seconds);
     }
     std::cout << all_success << "/" << rows.size() << " (" << Fixed(100.0 * all_success / rows.size(), 0)
               << " %) | " << Fixed(Median(rotation), 2) << " | " << Fixed(Median(scale), 2) << " | "
               << Fixed(Median(translation), 2) << " | " << Fixed(Median(seconds), 3) << " | "
-              << Fixed(Percentile(seconds, 0.9), 3) << " |\n";
+              << Fixed(Percentile(seconds, 0.9), 3) << " | " << Fixed(Median(cpu), 3) << " |\n";
   };
   for (size_t k = 0; k < configs.size(); ++k) print_row(configs[k].name, outcomes[k]);
   print_row("(reference: default on the true face alone)", reference);
@@ -464,17 +471,19 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   // Speed on the ICT set: the 9.4k-vertex ICT template on ~100k-vertex scans.
   for (size_t k = 0; k < configs.size(); ++k) {
     if (configs[k].name != "default") continue;
-    std::vector<double> seconds, vertices;
+    std::vector<double> seconds, cpu, vertices;
     for (size_t i = 0; i < outcomes[k].size(); ++i) {
       if (case_sets[i] != "ict") continue;
       seconds.push_back(outcomes[k][i].seconds);
+      cpu.push_back(outcomes[k][i].cpu_seconds);
       vertices.push_back(scan_vertices[i]);
     }
     if (!seconds.empty()) {
       std::cout << "\nDefault on the ict set (9409-vertex template, scans of "
                 << Fixed(Median(vertices) / 1000.0, 0) << "k vertices, median): median "
                 << Fixed(Median(seconds), 3) << " s, p90 " << Fixed(Percentile(seconds, 0.9), 3)
-                << " s (wall clock, including the closest-point index build).\n";
+                << " s wall clock (median CPU " << Fixed(Median(cpu), 3)
+                << " s), including the closest-point index build.\n";
     }
   }
   if (!data_dir.empty()) {

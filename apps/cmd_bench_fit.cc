@@ -79,8 +79,16 @@ namespace {
 namespace fs = std::filesystem;
 
 double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// User + system CPU seconds of this process so far (all threads). Reported beside wall times
+// because the reference machine is shared: wall time then includes waiting for a core.
+double CpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
+         1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
 }
 
 double PeakMemoryMb() {
@@ -160,8 +168,8 @@ struct Row {
 
 Sim3 LeastSquaresSimilarity(const Points& from, const Points& to) {
   Sim3 to_from_from;
-  CHECK(EstimateSimilarityPointToPoint(from, to, Eigen::VectorXd::Ones(from.rows()),
-                                       ScaleBounds(), true, &to_from_from));
+  CHECK(EstimateSimilarityPointToPoint(from, to, Eigen::VectorXd::Ones(from.rows()), ScaleBounds(),
+                                       true, &to_from_from));
   return to_from_from;
 }
 
@@ -333,7 +341,8 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
     row.pose_scale_ratio = start.scale / c.reference_pose.scale;
     // Translation error at the template's centroid (where it matters), in mm.
     const Eigen::Vector3d centroid = c.template_mesh->positions.colwise().mean().transpose();
-    row.pose_translation_mm = (start * centroid - c.reference_pose * centroid).norm() * c.mm_per_unit;
+    row.pose_translation_mm =
+        (start * centroid - c.reference_pose * centroid).norm() * c.mm_per_unit;
   }
   const FitResult fit = Fit(*c.template_mesh, c.scan, start, options);
   row.fit_seconds = fit.seconds;
@@ -400,12 +409,13 @@ void PrintRowHeader() {
 
 void PrintRow(const Row& r) {
   const double width_pct = r.face_width_mm > 0.0 ? 100.0 * r.all.mean / r.face_width_mm : NAN;
-  std::printf("%-9s %-14s %-6s %-11s %-11s %7.3f %7.3f %7.3f %7.3f %7.3f %7.3f %8.4f %6.1f %7.2f "
-              "%7.2f %6.2f %7.2f %7.4f\n",
-              r.set.c_str(), r.name.c_str(), r.pose.c_str(), r.energy.c_str(), r.solver.c_str(),
-              r.all.mean, r.all.median, r.all.p95, r.visible.mean, width_pct, r.landmark_mean,
-              r.rms_mm, 100.0 * r.accepted, r.align_seconds, r.fit_seconds, r.pose_rotation_deg,
-              r.pose_translation_mm, r.pose_scale_ratio);
+  std::printf(
+      "%-9s %-14s %-6s %-11s %-11s %7.3f %7.3f %7.3f %7.3f %7.3f %7.3f %8.4f %6.1f %7.2f "
+      "%7.2f %6.2f %7.2f %7.4f\n",
+      r.set.c_str(), r.name.c_str(), r.pose.c_str(), r.energy.c_str(), r.solver.c_str(), r.all.mean,
+      r.all.median, r.all.p95, r.visible.mean, width_pct, r.landmark_mean, r.rms_mm,
+      100.0 * r.accepted, r.align_seconds, r.fit_seconds, r.pose_rotation_deg,
+      r.pose_translation_mm, r.pose_scale_ratio);
 }
 
 // Means over the cases of one (set, pose, energy, solver).
@@ -444,7 +454,8 @@ void PrintSummary(const std::vector<Row>& rows) {
     std::printf("%-9s %-6s %-11s %-11s %5d %7.3f %7.3f %7.3f %7.3f %7.3f %7.3f %8.4f %7.2f\n",
                 sum.set.c_str(), sum.pose.c_str(), sum.energy.c_str(), sum.solver.c_str(), n,
                 sum.all.mean / n, sum.all.median / n, sum.all.p95 / n, sum.visible.mean / n,
-                width_n > 0 ? width / width_n : NAN, lmk_n > 0 ? lmk / lmk_n : NAN, sum.rms_mm / n, sum.fit_seconds / n);
+                width_n > 0 ? width / width_n : NAN, lmk_n > 0 ? lmk / lmk_n : NAN, sum.rms_mm / n,
+                sum.fit_seconds / n);
   }
 }
 
@@ -460,16 +471,17 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
   for (const std::string& solver : solvers) {
     ShellFitOptions options = base;
     options.solver = ParseFitSolver(solver, "--bench_fit_solvers");
-    const double start = Now();
+    const double start = Now(), start_cpu = CpuSeconds();
     const AlignResult align = Align(*c.template_mesh, c.scan, sicp_options);
     const double align_seconds = Now() - start;
     const FitResult fit = Fit(*c.template_mesh, c.scan, align.scan_from_template, options);
-    const double total = Now() - start;
+    const double total = Now() - start, total_cpu = CpuSeconds() - start_cpu;
     if (solver == "closed_form") closed_form_seconds = total;
-    std::printf("  %-11s %s energy: align %.3f s + fit %.3f s = %.3f s", solver.c_str(),
-                fit.energy_name.c_str(), align_seconds, fit.seconds, total);
+    std::printf("  %-11s %s energy: align %.3f s + fit %.3f s = %.3f s wall, %.3f s CPU",
+                solver.c_str(), fit.energy_name.c_str(), align_seconds, fit.seconds, total,
+                total_cpu);
     if (std::isfinite(closed_form_seconds) && solver != "closed_form") {
-      std::printf(" (%.1fx the closed form)", total / closed_form_seconds);
+      std::printf(" (%.1fx the closed form's wall time)", total / closed_form_seconds);
     }
     std::printf("; setup %.3f, pairs %.3f, solve %.3f; peak memory so far %.0f MB\n",
                 fit.setup_seconds, fit.pair_seconds, fit.solve_seconds, PeakMemoryMb());
@@ -485,6 +497,7 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
                       {"align_seconds", align_seconds},
                       {"fit_seconds", fit.seconds},
                       {"total_seconds", total},
+                      {"total_cpu_seconds", total_cpu},
                       {"setup_seconds", fit.setup_seconds},
                       {"pair_seconds", fit.pair_seconds},
                       {"solve_seconds", fit.solve_seconds},
@@ -495,9 +508,11 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
 }
 
 int RunBenchFit(const std::vector<std::string>& positional) {
-  if (!positional.empty()) ThrowExpected("facefit bench-fit", "flags only", "'" + positional[0] + "'");
+  if (!positional.empty())
+    ThrowExpected("facefit bench-fit", "flags only", "'" + positional[0] + "'");
   if (FLAGS_bench_fit_cases < 1 || FLAGS_bench_fit_cases > 57) {
-    ThrowExpected("--bench_fit_cases", "an integer in [1, 57]", std::to_string(FLAGS_bench_fit_cases));
+    ThrowExpected("--bench_fit_cases", "an integer in [1, 57]",
+                  std::to_string(FLAGS_bench_fit_cases));
   }
   if (FLAGS_bench_fit_ceres_cases < 0 || FLAGS_bench_fit_ceres_cases > 57) {
     ThrowExpected("--bench_fit_ceres_cases", "an integer in [0, 57]",
@@ -513,12 +528,12 @@ int RunBenchFit(const std::vector<std::string>& positional) {
   if (!FLAGS_bench_fit_out.empty()) CheckOutputIsNotInput(FLAGS_bench_fit_out, {});
   const ShellFitOptions base = ShellFitOptionsFromFlags();
   const SicpOptions sicp_options = SicpOptionsFromFlags();
-  std::printf("facefit bench-fit: schedule ks %g -> %g, kb %g -> %g, kc %g, %d stages x %d "
-              "iterations; normalisation %s\n",
-              base.schedule.ks_start, base.schedule.ks_end, base.schedule.kb_start,
-              base.schedule.kb_end, base.schedule.kc, base.schedule.stages,
-              base.schedule.iterations_per_stage,
-              ShellNormalizationName(base.operators.normalization).c_str());
+  std::printf(
+      "facefit bench-fit: schedule ks %g -> %g, kb %g -> %g, kc %g, %d stages x %d "
+      "iterations; normalisation %s\n",
+      base.schedule.ks_start, base.schedule.ks_end, base.schedule.kb_start, base.schedule.kb_end,
+      base.schedule.kc, base.schedule.stages, base.schedule.iterations_per_stage,
+      ShellNormalizationName(base.operators.normalization).c_str());
 
   nlohmann::json out;
   std::vector<Row> rows;

@@ -79,15 +79,17 @@ void PrintReport(const FitResult& fit) {
               fit.solver.c_str(), fit.template_size);
   std::printf("  start   rms %.4g, %.1f%% of vertices paired\n", fit.initial_rms,
               100.0 * fit.initial_accepted_fraction);
-  std::printf("  stage       ks       kb      kc  iters        rms  accepted      energy  seconds\n");
+  std::printf(
+      "  stage       ks       kb      kc  iters        rms  accepted      energy  seconds\n");
   for (const StageReport& s : fit.stages) {
     std::printf("  %5d %8.3f %8.3f %7.3f %6d %10.4g %8.1f%% %11.4g %8.3f\n", s.stage, s.ks, s.kb,
                 s.kc, s.iterations, s.rms, 100.0 * s.accepted_fraction, s.energy, s.seconds);
   }
-  std::printf("  total: %d iterations, %.3f s (setup %.3f, pairs %.3f, solve %.3f); final rms "
-              "%.4g, %.1f%% paired; peak memory %.0f MB\n",
-              fit.iterations, fit.seconds, fit.setup_seconds, fit.pair_seconds, fit.solve_seconds,
-              fit.rms, 100.0 * fit.accepted_fraction, PeakMemoryMb());
+  std::printf(
+      "  total: %d iterations, %.3f s (setup %.3f, pairs %.3f, solve %.3f); final rms "
+      "%.4g, %.1f%% paired; peak memory %.0f MB\n",
+      fit.iterations, fit.seconds, fit.setup_seconds, fit.pair_seconds, fit.solve_seconds, fit.rms,
+      100.0 * fit.accepted_fraction, PeakMemoryMb());
 }
 
 int RunFit(const std::vector<std::string>& positional) {
@@ -160,11 +162,12 @@ int RunFit(const std::vector<std::string>& positional) {
 
 }  // namespace
 
-FACEFIT_REGISTER_COMMAND("fit", "Align (SICP) and fit the template onto a scan (thin shell)",
-                         "--template=T.obj --scan=S.ply --out_mesh=F.obj [--out_metrics=M.json] "
-                         "[--transform=X.json] [--save_stages=DIR] [--flagfile=configs/paper.flags]",
-                         {"cmd_fit.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc",
-                          "template", "scan", "out_mesh"},
-                         RunFit);
+FACEFIT_REGISTER_COMMAND(
+    "fit", "Align (SICP) and fit the template onto a scan (thin shell)",
+    "--template=T.obj --scan=S.ply --out_mesh=F.obj [--out_metrics=M.json] "
+    "[--transform=X.json] [--save_stages=DIR] [--flagfile=configs/paper.flags]",
+    {"cmd_fit.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc", "template", "scan",
+     "out_mesh"},
+    RunFit);
 
 }  // namespace facefit::app

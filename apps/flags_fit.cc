@@ -31,10 +31,14 @@ DEFINE_double(kb_start, 20.0,
 DEFINE_double(kc, 2.0, "Fit coefficient of every stage (> 0).");
 DEFINE_double(ks_end, 1.0, "Stretch coefficient of the last stage (> 0, <= --ks_start).");
 DEFINE_double(kb_end, 1.0, "Bend coefficient of the last stage (>= 0, <= --kb_start).");
-DEFINE_int32(stages, 6,
+DEFINE_int32(stages, 5,
              "Annealing stages (1..1000); ks and kb decrease geometrically from start to end.");
-DEFINE_int32(iterations_per_stage, 2,
+DEFINE_int32(iterations_per_stage, 5,
              "Fit iterations per stage (1..1000): closest points re-found, then one solve.");
+DEFINE_int32(anderson_depth, 5,
+             "Anderson acceleration of the fit iterations: extrapolate from this many past "
+             "iterations, a step kept only when it lowers the fit energy (0..50; 0 disables, the "
+             "paper's plain iteration).");
 DEFINE_double(fit_reject_normal_angle_deg, 60.0,
               "Reject fit pairs whose template and scan normals differ by more than this "
               "(degrees, (0, 180]; 180 disables).");
@@ -101,6 +105,7 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   options.schedule.kb_end = FLAGS_kb_end;
   options.schedule.stages = FLAGS_stages;
   options.schedule.iterations_per_stage = FLAGS_iterations_per_stage;
+  options.anderson_depth = FLAGS_anderson_depth;
   options.max_normal_angle_deg = FLAGS_fit_reject_normal_angle_deg;
   options.reject_scan_boundary = FLAGS_fit_reject_scan_boundary;
   options.reject_template_boundary = FLAGS_fit_reject_template_boundary;
@@ -111,8 +116,8 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   options.irls_iterations = FLAGS_irls_iterations;
   options.ceres.linear_solver =
       ParseCeresLinearSolver(FLAGS_ceres_linear_solver, "--ceres_linear_solver");
-  options.ceres.trust_region = ParseCeresTrustRegion(FLAGS_ceres_trust_region,
-                                                      "--ceres_trust_region");
+  options.ceres.trust_region =
+      ParseCeresTrustRegion(FLAGS_ceres_trust_region, "--ceres_trust_region");
   options.ceres.preconditioner =
       ParseCeresPreconditioner(FLAGS_ceres_preconditioner, "--ceres_preconditioner");
   options.ceres.num_threads = FLAGS_ceres_threads;

@@ -17,6 +17,7 @@ DECLARE_double(ks_end);
 DECLARE_double(kb_end);
 DECLARE_int32(stages);
 DECLARE_int32(iterations_per_stage);
+DECLARE_int32(anderson_depth);
 DECLARE_double(fit_reject_normal_angle_deg);
 DECLARE_bool(fit_reject_scan_boundary);
 DECLARE_bool(fit_reject_template_boundary);

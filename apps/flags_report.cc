@@ -7,8 +7,8 @@ DEFINE_string(report_title, "facefit run", "Heading of the report page (any text
 DEFINE_string(report_colormap, "turbo",
               "Colour map of distance and error pictures. Options are: turbo|viridis|coolwarm.");
 DEFINE_double(report_distance_max, 0.0,
-              "Top of the distance colour range in scan units (>= 0); 0 = the 95th percentile of "
-              "the aligned template's distances to the scan.");
+              "Top of the distance colour range in scan units (>= 0); 0 = three times the median "
+              "distance of the aligned template to the scan.");
 DEFINE_double(report_error_max, 0.0,
               "Top of the ground-truth error colour range in scan units (>= 0); 0 = the 95th "
               "percentile of the final errors.");

@@ -40,7 +40,7 @@ ceres::LinearSolverType ParseCeresLinearSolver(const std::string& name, const st
 }
 
 ceres::TrustRegionStrategyType ParseCeresTrustRegion(const std::string& name,
-                                                      const std::string& where) {
+                                                     const std::string& where) {
   ceres::TrustRegionStrategyType type;
   if (ceres::StringToTrustRegionStrategyType(Upper(name), &type)) return type;
   ThrowExpected(where, "one of levenberg_marquardt|dogleg", "'" + name + "'");
@@ -117,18 +117,16 @@ void ShellProblem::AddPaperShell(
   }
 }
 
-void ShellProblem::AddStretch(const Points& rest_positions, const Triangles& triangles,
-                              double ks) {
+void ShellProblem::AddStretch(const Points& rest_positions, const Triangles& triangles, double ks) {
   CHECK_EQ(rest_positions.rows(), displacements_->rows());
   for (int f = 0; f < triangles.rows(); ++f) {
     const Eigen::Vector3d p0 = rest_positions.row(triangles(f, 0));
     const Eigen::Vector3d p1 = rest_positions.row(triangles(f, 1));
     const Eigen::Vector3d p2 = rest_positions.row(triangles(f, 2));
     if (!((p1 - p0).cross(p2 - p0).norm() > 0.0)) continue;
-    problem_->AddResidualBlock(StretchCost::Create(ks, p0, p1, p2), nullptr,
-                               displacements_->row(triangles(f, 0)).data(),
-                               displacements_->row(triangles(f, 1)).data(),
-                               displacements_->row(triangles(f, 2)).data());
+    problem_->AddResidualBlock(
+        StretchCost::Create(ks, p0, p1, p2), nullptr, displacements_->row(triangles(f, 0)).data(),
+        displacements_->row(triangles(f, 1)).data(), displacements_->row(triangles(f, 2)).data());
   }
 }
 
@@ -163,6 +161,7 @@ void ShellProblem::AddFit(const Points& targets, const Eigen::VectorXd& weights,
       problem_->AddResidualBlock(FitCost::Create(target, std::sqrt(kc * weights[i])), nullptr,
                                  displacements_->row(i).data());
     } else {
+      has_robust_loss_ = true;
       problem_->AddResidualBlock(
           FitCost::Create(target, 1.0),
           new ceres::ScaledLoss(loss, kc * weights[i], ceres::DO_NOT_TAKE_OWNERSHIP),
@@ -177,19 +176,23 @@ ceres::Solver::Summary ShellProblem::Solve(const CeresShellOptions& options) {
                      options.linear_solver == ceres::DENSE_NORMAL_CHOLESKY ||
                      options.linear_solver == ceres::DENSE_SCHUR;
   if (dense && displacements_->rows() > CeresShellOptions::kMaxDenseVertices) {
-    ThrowExpected("Ceres linear solver " + CeresName(options.linear_solver),
-                  "a template of at most " +
-                      std::to_string(CeresShellOptions::kMaxDenseVertices) +
-                      " vertices (the dense Jacobian grows as #V^2)",
-                  std::to_string(displacements_->rows()) +
-                      " vertices (use sparse_normal_cholesky or cgnr)");
+    ThrowExpected(
+        "Ceres linear solver " + CeresName(options.linear_solver),
+        "a template of at most " + std::to_string(CeresShellOptions::kMaxDenseVertices) +
+            " vertices (the dense Jacobian grows as #V^2)",
+        std::to_string(displacements_->rows()) + " vertices (use sparse_normal_cholesky or cgnr)");
   }
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = options.linear_solver;
   solver_options.preconditioner_type = options.preconditioner;
   solver_options.trust_region_strategy_type = options.trust_region;
   solver_options.num_threads = options.num_threads;
-  solver_options.max_num_iterations = options.max_iterations;
+  const bool exact_step = options.trust_region == ceres::LEVENBERG_MARQUARDT &&
+                          options.linear_solver != ceres::CGNR &&
+                          options.linear_solver != ceres::ITERATIVE_SCHUR;
+  solver_options.max_num_iterations =
+      !has_robust_loss_ && options.single_step_when_linear && exact_step ? 1
+                                                                         : options.max_iterations;
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.gradient_tolerance = options.gradient_tolerance;
   solver_options.parameter_tolerance = options.parameter_tolerance;

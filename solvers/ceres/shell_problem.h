@@ -48,10 +48,16 @@ struct CeresShellOptions {
   double function_tolerance = 1e-12;
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-12;
-  // First trust-region radius, > 0. Default 1e12: without a loss the problem is linear, so the
-  // first step should be the undamped Gauss-Newton step (Ceres' 1e4 damps the smooth, weakly
-  // constrained modes that matter most here and costs many iterations).
-  double initial_trust_region_radius = 1e12;
+  // First trust-region radius, > 0. Default 1e16 (Ceres' largest): without a loss the problem is
+  // linear, so the first step should be the undamped Gauss-Newton step (Ceres' 1e4 damps the
+  // smooth, weakly constrained modes that matter most here and costs many iterations).
+  double initial_trust_region_radius = 1e16;
+  // Without a robust loss the problem is linear least squares, and with Levenberg-Marquardt and
+  // a direct (factorising) linear solver that first step is its exact minimiser (up to the
+  // 1/radius damping): stop there instead of paying a second factorisation only to confirm it.
+  // Ceres then reports NO_CONVERGENCE with a usable solution. Dogleg (which regularises its
+  // Gauss-Newton step) and the iterative solvers (inexact steps) always iterate. Default true.
+  bool single_step_when_linear = true;
   // Print Ceres' per-iteration progress to stdout. Default false.
   bool progress_to_stdout = false;
 
@@ -66,7 +72,7 @@ struct CeresShellOptions {
 // "schur_jacobi", ...). Throw InputError naming `where` and the valid names.
 ceres::LinearSolverType ParseCeresLinearSolver(const std::string& name, const std::string& where);
 ceres::TrustRegionStrategyType ParseCeresTrustRegion(const std::string& name,
-                                                      const std::string& where);
+                                                     const std::string& where);
 ceres::PreconditionerType ParseCeresPreconditioner(const std::string& name,
                                                    const std::string& where);
 std::string CeresName(ceres::LinearSolverType type);
@@ -107,6 +113,7 @@ class ShellProblem {
  private:
   Points* displacements_;
   std::unique_ptr<ceres::Problem> problem_;
+  bool has_robust_loss_ = false;
 };
 
 }  // namespace facefit

@@ -366,8 +366,8 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
     c[2] = 0.0;
   }
   Eigen::Map<Eigen::VectorXd> values(impl_->matrix.valuePtr(), impl_->matrix.nonZeros());
-  values = c[0] * impl_->term_values[0] + c[1] * impl_->term_values[1] +
-           c[2] * impl_->term_values[2];
+  values =
+      c[0] * impl_->term_values[0] + c[1] * impl_->term_values[1] + c[2] * impl_->term_values[2];
   for (int i = 0; i < n; ++i) values[impl_->diagonal_position[i]] += kc * weights[i];
   impl_->ks = ks;
   impl_->kb = kb;
@@ -382,8 +382,8 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
       // Same coefficients and few changed weights: a low-rank update of the factor is exact and
       // far cheaper than a refactorisation (a fit changes a handful of pairs per iteration).
       std::vector<std::pair<int, double>> changes;
-      const bool same_coefficients = ks == impl_->factor_ks &&
-                                     kb == impl_->factor_kb && kc == impl_->factor_kc;
+      const bool same_coefficients =
+          ks == impl_->factor_ks && kb == impl_->factor_kb && kc == impl_->factor_kc;
       if (same_coefficients) {
         for (int i = 0; i < n; ++i) {
           if (weights[i] != impl_->factor_weights[i]) {
@@ -391,11 +391,10 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
           }
         }
       }
-      const bool update =
-          same_coefficients &&
-          static_cast<int>(changes.size()) <= options_.max_update_rank &&
-          impl_->updates_since_factorization + static_cast<int>(changes.size()) <=
-              options_.max_updates_between_factorizations;
+      const bool update = same_coefficients &&
+                          static_cast<int>(changes.size()) <= options_.max_update_rank &&
+                          impl_->updates_since_factorization + static_cast<int>(changes.size()) <=
+                              options_.max_updates_between_factorizations;
       if (update && impl_->cholmod.UpdateDiagonal(changes)) {
         impl_->updates_since_factorization += static_cast<int>(changes.size());
         ++impl_->num_updates;
@@ -497,7 +496,7 @@ double ShellSystem::ShellEnergyAt(const Eigen::MatrixXd& d, double ks, double kb
 }
 
 Eigen::SparseMatrix<double, Eigen::RowMajor> ShellSystem::PaperOperator(double ks,
-                                                                       double kb) const {
+                                                                        double kb) const {
   const SparseMatrix& L = operators_.laplacian;
   const SparseMatrix L2 =
       options_.energy == ShellEnergy::kPaper ? impl_->laplacian_squared : SparseMatrix(L * L);

@@ -20,8 +20,8 @@
 // once, and every Factorize() only refills values and refactorises numerically -- or, when only
 // a few weights changed since the last factorisation with the same coefficients (a fit iteration
 // typically flips 0-60 of 7-9k pairs), updates the CHOLMOD factor in place by rank-one
-// updates/downdates, exact and ~30x cheaper. Each Solve() handles all k right-hand-side columns
-// with one factorisation.
+// updates/downdates, exact and ~30x cheaper than refactorising. Each Solve() handles all k
+// right-hand-side columns with one factorisation.
 //
 // Normalised unit (why ks, kb, kc mean the same for any scan unit and template resolution):
 // the operators are dimensionless. C is scale invariant. The mass M, and so L = M^-1 C, comes in
@@ -118,9 +118,10 @@ struct ShellSystemOptions {
   // Factorisation backend. Default kCholmodSupernodal (the fastest on face templates).
   ShellLinearSolver linear_solver = ShellLinearSolver::kCholmodSupernodal;
   // CHOLMOD only: when Factorize() is called again with the same ks, kb, kc and at most this
-  // many changed weights, the factor is modified by rank-one updates/downdates (exact, and
-  // about 100x cheaper per changed weight than refactorising a face template) instead of being
-  // refactorised. >= 0; 0 always refactorises. Default 1000.
+  // many changed weights, the factor is modified by rank-one updates/downdates (exact) instead of
+  // being refactorised. >= 0; 0 always refactorises. Default 1000: on the ICT template's paper
+  // matrix 30 changed weights cost 7 ms against 220 ms for a refactorisation (CPU), so the
+  // break-even is near 1000.
   int max_update_rank = 1000;
   // CHOLMOD only: refactorise anyway once this many rank-one modifications accumulated since the
   // last factorisation (bounds the build-up of rounding). >= 0. Default 5000.
@@ -146,8 +147,9 @@ class ShellSystem {
 
   // Sets the coefficients (ks, kb >= 0, kc > 0) and the per-vertex weights (#V, each >= 0) and
   // makes the factorisation current: numerically refactorised, or (CHOLMOD, same coefficients,
-  // few changed weights; see max_update_rank) updated in place. Throws InputError when K is not positive definite, which happens
-  // when some connected part of the template has no vertex with a positive weight.
+  // few changed weights; see max_update_rank) updated in place. Throws InputError when K is not
+  // positive definite, which happens when some connected part of the template has no vertex with a
+  // positive weight.
   void Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights);
 
   // Minimiser of E for the current factorisation. targets: #V by k (rows of zero weight are

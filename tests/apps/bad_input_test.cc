@@ -202,6 +202,14 @@ class AlignFitBadInput : public ::testing::Test {
   std::string dir_, template_, scan_, identity_;
 };
 
+// The fixture itself fits: every refusal below is about the one thing each test changes.
+TEST_F(AlignFitBadInput, CleanPairAlignsAndFits) {
+  REQUIRE_COMMAND("fit");
+  const Outcome outcome = RunFacefit(FitArguments(scan_, Path("fitted.ply")) +
+                              " --out_metrics=" + Path("metrics.json"));
+  ASSERT_EQ(outcome.exit_code, 0) << outcome.output;
+  EXPECT_EQ(ReadMesh(Path("fitted.ply")).num_vertices(), ReadMesh(template_).num_vertices());
+}
 
 TEST_F(AlignFitBadInput, ScanWithoutOverlapIsRefusedOrFlagged) {
   REQUIRE_COMMAND("fit");
@@ -213,7 +221,57 @@ TEST_F(AlignFitBadInput, ScanWithoutOverlapIsRefusedOrFlagged) {
   EXPECT_FALSE(fs::exists(Path("fitted.ply")));
 }
 
+// Units are unknown: a scan 1e6 times larger is a valid input with a sound answer, the same fit
+// scaled by 1e6 (alignment scale and RMS).
+TEST_F(AlignFitBadInput, ScanMillionTimesLargerGivesTheScaledFit) {
+  REQUIRE_COMMAND("fit");
+  constexpr double kFactor = 1e6;
+  // Two independent alignments of the same shapes agree on the scale to far better than this.
+  constexpr double kRelativeTolerance = 1e-3;
+  const std::string big = WriteTestMesh(dir_, "big.ply", Scaled(CurvedPatch(30, 100.0), kFactor));
+  const Outcome small_fit = RunFacefit(FitArguments(scan_, Path("small.ply")) +
+                                " --out_metrics=" + Path("small.json"));
+  const Outcome big_fit = RunFacefit(FitArguments(big, Path("big_fit.ply")) +
+                              " --out_metrics=" + Path("big.json"));
+  ASSERT_EQ(small_fit.exit_code, 0) << small_fit.output;
+  ASSERT_EQ(big_fit.exit_code, 0) << big_fit.output;
+  const nlohmann::json small = ReadJson(Path("small.json")), large = ReadJson(Path("big.json"));
+  const double small_scale = small["alignment"]["scan_from_template"]["scale"].get<double>();
+  const double big_scale = large["alignment"]["scan_from_template"]["scale"].get<double>();
+  EXPECT_NEAR(big_scale / small_scale / kFactor, 1.0, kRelativeTolerance);
+  EXPECT_NEAR(large["rms"].get<double>() / small["rms"].get<double>() / kFactor, 1.0, 0.05)
+      << "the fit's RMS should scale with the scan (5%: the fit is iterative)";
+  const Mesh fitted = ReadMesh(Path("big_fit.ply"));
+  EXPECT_TRUE(fitted.positions.allFinite());
+}
 
+// A valid mesh that cannot hold a face: refused, or fitted with converged: false and a warning.
+TEST_F(AlignFitBadInput, ScanOfOneTriangleIsRefusedOrFlagged) {
+  REQUIRE_COMMAND("align");
+  const std::string scan = WriteTestMesh(dir_, "triangle.ply", OneTriangle(100.0));
+  const Outcome align = RunFacefit("align --template=" + template_ + " --scan=" + scan +
+                            " --out_transform=" + Path("align.json"));
+  if (align.exit_code == 2) {
+    ExpectRefused(align, "scan");
+  } else {
+    ASSERT_EQ(align.exit_code, 0) << align.output;
+    const nlohmann::json json = ReadJson(Path("align.json"));
+    EXPECT_FALSE(json["converged"].get<bool>()) << json.dump(2);
+    EXPECT_FALSE(json["warning"].get<std::string>().empty()) << json.dump(2);
+    EXPECT_NE(align.output.find("WARNING"), std::string::npos) << align.output;
+  }
+  REQUIRE_COMMAND("fit");
+  const Outcome fit = RunFacefit(FitArguments(scan, Path("fitted.ply")) + " --out_metrics=" +
+                          Path("metrics.json"));
+  if (fit.exit_code == 2) {
+    ExpectRefused(fit, "scan");
+  } else {
+    ASSERT_EQ(fit.exit_code, 0) << fit.output;
+    const nlohmann::json json = ReadJson(Path("metrics.json"));
+    EXPECT_FALSE(json["alignment"]["converged"].get<bool>()) << json.dump(2);
+    EXPECT_NE(fit.output.find("warning"), std::string::npos) << fit.output;
+  }
+}
 
 TEST_F(AlignFitBadInput, CollinearTemplateIsRefused) {
   REQUIRE_COMMAND("align");
@@ -250,6 +308,16 @@ TEST_F(AlignFitBadInput, OutOfRangeFlagsAreRefused) {
   EXPECT_FALSE(fs::exists(Path("f.ply")));
 }
 
+TEST_F(AlignFitBadInput, UnwritableOutputsAreRefused) {
+  REQUIRE_COMMAND("fit");
+  const std::string out = PathUnderARegularFile(dir_);
+  ExpectRefused(RunFacefit(FitArguments(scan_, out + "/fitted.ply")), "a_file");
+  ExpectRefused(RunFacefit(FitArguments(scan_, Path("fitted.stl"))), "fitted.stl");
+  REQUIRE_COMMAND("align");
+  ExpectRefused(RunFacefit("align --template=" + template_ + " --scan=" + scan_ +
+                    " --out_transform=" + out + "/align.json"),
+                "a_file");
+}
 
 TEST_F(AlignFitBadInput, OutputOverAnInputIsRefused) {
   REQUIRE_COMMAND("fit");

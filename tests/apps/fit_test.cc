@@ -59,12 +59,12 @@ TEST(FitCli, WritesTheFittedTemplateMetricsAndStages) {
   const PatchCase c = WritePatchCase();
   const std::string out_mesh = c.dir + "/fitted.obj", metrics = c.dir + "/metrics.json";
   std::string out;
-  ASSERT_EQ(RunCommand(FacefitBinary() + " fit --template=" + c.template_path +
-                           " --scan=" + c.scan_path + " --transform=" + c.transform_path +
-                           " --out_mesh=" + out_mesh + " --out_metrics=" + metrics +
-                           " --save_stages=" + c.dir + "/stages --stages=3",
-                       &out),
-            0)
+  ASSERT_EQ(
+      RunCommand(FacefitBinary() + " fit --template=" + c.template_path + " --scan=" + c.scan_path +
+                     " --transform=" + c.transform_path + " --out_mesh=" + out_mesh +
+                     " --out_metrics=" + metrics + " --save_stages=" + c.dir + "/stages --stages=3",
+                 &out),
+      0)
       << out;
   const Mesh template_mesh = ReadMesh(c.template_path);
   const Mesh fitted = ReadMesh(out_mesh);
@@ -132,11 +132,11 @@ TEST(FitCli, LandsNearTheTruthOnAScannedIctExpression) {
   const std::string data = testing::SharedDataDir();
   const std::string dir = testing::MakeTempDir("fit_cli_ict");
   std::string out;
-  ASSERT_EQ(RunCommand(FacefitBinary() + " scan-mesh --mesh=" + data +
-                           "/ict-face/expressions/browInnerUp_L.obj --out_dir=" + dir +
-                           "/case --seed=5",
-                       &out),
-            0)
+  ASSERT_EQ(
+      RunCommand(FacefitBinary() + " scan-mesh --mesh=" + data +
+                     "/ict-face/expressions/browInnerUp_L.obj --out_dir=" + dir + "/case --seed=5",
+                 &out),
+      0)
       << out;
   ASSERT_EQ(RunCommand(FacefitBinary() + " fit --template=" + data + "/ict-face/neutral.obj" +
                            " --scan=" + dir + "/case/scan.ply --transform=" + dir +
@@ -157,7 +157,7 @@ TEST(FitCli, LandsNearTheTruthOnAScannedIctExpression) {
     }
   }
   ASSERT_GT(count, 1000);
-  // The scan is in mm. With the default schedule we measured 0.32 mm mean error over the
+  // The scan is in mm. With the default schedule we measured 0.31 mm mean error over the
   // measured vertices, against 0.37 mm for the aligned, undeformed template (this expression moves
   // the brows only). 1 mm catches a broken fit (several mm); beating the aligned template
   // catches a fit that does nothing useful.

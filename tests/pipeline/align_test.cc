@@ -219,6 +219,19 @@ TEST(Align, ReportsAScaleCollapseInsteadOfHidingIt) {
   EXPECT_NE(result.warning.find("lower bound"), std::string::npos) << result.warning;
 }
 
+TEST(Align, DegenerateScansAreInputErrors) {
+  const Mesh& tmpl = FaceTemplate();
+  Mesh no_triangles;
+  no_triangles.positions = tmpl.positions;
+  EXPECT_THROW(Align(tmpl, no_triangles, SicpOptions()), InputError);
+  Mesh one_point = testing::MakeGrid(3, 3, 1.0, 1.0);
+  one_point.positions.setZero();
+  EXPECT_THROW(Align(tmpl, one_point, SicpOptions()), InputError);
+  Mesh flat = testing::MakeGrid(3, 3, 1.0, 1.0);
+  flat.positions.col(1).setZero();  // Every triangle collapses onto a line: no normals.
+  EXPECT_THROW(Align(tmpl, flat, SicpOptions()), InputError);
+}
+
 TEST(SicpOptions, CheckNamesTheBadField) {
   auto expect_field = [](SicpOptions options, const std::string& field) {
     try {

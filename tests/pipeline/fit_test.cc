@@ -54,8 +54,7 @@ TEST(Fit, ATemplateFittedToItselfStaysPut) {
       // Every closest point is the vertex itself, so d = 0 solves every iteration exactly;
       // what remains is the solvers' rounding.
       constexpr double kRounding = 1e-9;
-      EXPECT_LT((result.fitted.positions - patch.positions).cwiseAbs().maxCoeff(),
-                kRounding * 20.0)
+      EXPECT_LT((result.fitted.positions - patch.positions).cwiseAbs().maxCoeff(), kRounding * 20.0)
           << ShellEnergyName(energy) << " " << FitSolverName(solver);
       EXPECT_LT(result.rms, kRounding * 20.0);
       EXPECT_EQ(result.fitted.num_vertices(), patch.num_vertices());
@@ -73,8 +72,8 @@ TEST(Fit, RecoversASmoothDeformationInTheScansFrame) {
   // The scan lives in another frame and unit: scan = 10 R template + t.
   Sim3 scan_from_template;
   scan_from_template.scale = 10.0;
-  scan_from_template.rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized())
-                                    .toRotationMatrix();
+  scan_from_template.rotation =
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   scan_from_template.translation = Eigen::Vector3d(100, -50, 20);
   const Points truth = scan_from_template.Apply(scan.positions);
   scan.positions = truth;
@@ -138,7 +137,8 @@ TEST(Fit, UncoveredRegionsFollowTheShellNotTheScanBoundary) {
   options.max_distance = 0.0;
   const FitResult dragged = Fit(grid, scan, Sim3::Identity(), options);
   double max_x = 0.0;
-  for (int i = 0; i < grid.num_vertices(); ++i) max_x = std::max(max_x, dragged.fitted.positions(i, 0));
+  for (int i = 0; i < grid.num_vertices(); ++i)
+    max_x = std::max(max_x, dragged.fitted.positions(i, 0));
   EXPECT_LT(max_x, 11.5) << "the control case should show the collapse the rule prevents";
 }
 
@@ -239,8 +239,8 @@ TEST(ShellIrls, MatchesCeresWithTheSameLoss) {
       system_options.energy = energy;
       ShellSystem system(ops, system_options);
       Points irls = Points::Zero(n, 3);
-      const IrlsOutcome outcome = SolveShellIrls(&system, 5.0, 2.0, 2.0, targets, weights,
-                                                 loss.get(), 2000, 1e-13, &irls);
+      const IrlsOutcome outcome =
+          SolveShellIrls(&system, 5.0, 2.0, 2.0, targets, weights, loss.get(), 2000, 1e-13, &irls);
       EXPECT_TRUE(outcome.converged) << loss_name << " after " << outcome.solves << " solves";
 
       Points ceres_d = Points::Zero(n, 3);

@@ -228,6 +228,25 @@ TEST(Report, MalformedInputsAreInputErrors) {
   EXPECT_THROW(WriteRunReport(run.dir, bad), InputError);
 }
 
+TEST(Report, FitMetricsAloneFindTheScanAndThePose) {
+  // What `facefit fit --out_metrics=D/fit.json --out_mesh=D/fitted.obj` leaves: no align.json,
+  // no scan copy; fit.json names the scan and nests the alignment.
+  const SyntheticRun source = MakeRun("report-fit-only-source");
+  const std::string dir = testing::MakeTempDir("report-fit-only");
+  fs::copy_file(source.dir + "/fitted.obj", dir + "/fitted.obj");
+  Sim3 pose;
+  pose.rotation = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  nlohmann::json fit = {{"scan", source.dir + "/scan.ply"}, {"seconds", 2.0},
+                        {"alignment", {{"scan_from_template", Sim3ToJson(pose)}}}};
+  WriteFileAtomically(dir + "/fit.json", fit.dump());
+  const RunSummary summary = WriteRunReport(dir, SmallPictures());
+  EXPECT_TRUE(summary.has_scan_distance);
+  EXPECT_DOUBLE_EQ(summary.fit_seconds, 2.0);
+  const std::string html = ReadText(summary.report_path);
+  EXPECT_NE(html.find("scan_front.png"), std::string::npos);
+  EXPECT_NE(html.find("overlay_nonrigid_front.png"), std::string::npos);
+}
+
 TEST(Report, AnEmptyRunDirectoryStillGivesAPage) {
   const std::string dir = testing::MakeTempDir("report-empty");
   const RunSummary summary = WriteRunReport(dir, SmallPictures());

@@ -1,5 +1,5 @@
-// Align: a robust start (init=global: hypotheses scored on a thinned scan cloud, the best refined
-// by a short robust SICP) followed by SICP iterations on the exact scan surface.
+// Align: a start (eq. 3, or the global search of align_search.cc) followed by SICP iterations on
+// the exact scan surface. See align.h for the stages.
 #include "facefit/pipeline/align.h"
 
 #include <glog/logging.h>
@@ -12,9 +12,11 @@
 #include <numeric>
 #include <random>
 #include <sstream>
+#include <unordered_set>
 
 #include "facefit/correspond/pairs.h"
 #include "facefit/geometry/closest_point.h"
+#include "facefit/mesh/normals.h"
 #include "facefit/pipeline/align_search.h"
 #include "facefit/util/errors.h"
 #include "solvers/ceres/loss_registry.h"
@@ -55,6 +57,65 @@ Points Rows(const Points& points, const std::vector<int>& indices) {
   return out;
 }
 
+// The triangles of `scan` with a vertex near the points `near` (#N by 3): in a cell of edge
+// `cell`, or one of the 26 around it, that holds one of them, so every scan vertex within `cell`
+// of them is kept (and none farther than 2 sqrt(3) cells). Vertices are renumbered (order kept)
+// and carry their rows of `normals` (#V by 3).
+Mesh CropScan(const Mesh& scan, const Points& normals, const Points& near, double cell) {
+  auto key = [cell](const Eigen::RowVector3d& p, int dx, int dy, int dz) {
+    const Eigen::Array3d c = (p / cell).array().floor().max(-1e6).min(1e6);
+    constexpr std::int64_t kOffset = 1 << 20;
+    return (static_cast<std::uint64_t>(static_cast<std::int64_t>(c(0)) + dx + kOffset) << 42) |
+           (static_cast<std::uint64_t>(static_cast<std::int64_t>(c(1)) + dy + kOffset) << 21) |
+           static_cast<std::uint64_t>(static_cast<std::int64_t>(c(2)) + dz + kOffset);
+  };
+  std::unordered_set<std::uint64_t> own;
+  for (int i = 0; i < near.rows(); ++i) own.insert(key(near.row(i), 0, 0, 0));
+  std::unordered_set<std::uint64_t> occupied;
+  occupied.reserve(own.size() * 27);
+  for (int i = 0; i < near.rows(); ++i) {
+    const std::uint64_t centre = key(near.row(i), 0, 0, 0);
+    if (own.erase(centre) == 0) continue;  // This cell's block is already in.
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dz = -1; dz <= 1; ++dz) occupied.insert(key(near.row(i), dx, dy, dz));
+      }
+    }
+  }
+  std::vector<bool> kept_vertex(scan.num_vertices());
+  for (int i = 0; i < scan.num_vertices(); ++i) {
+    kept_vertex[i] = occupied.count(key(scan.positions.row(i), 0, 0, 0)) > 0;
+  }
+  std::vector<int> kept_triangles;
+  std::vector<int> new_from_old(scan.num_vertices(), -1);
+  for (int f = 0; f < scan.num_triangles(); ++f) {
+    const auto t = scan.triangles.row(f);
+    if (kept_vertex[t(0)] || kept_vertex[t(1)] || kept_vertex[t(2)]) {
+      kept_triangles.push_back(f);
+      for (int k = 0; k < 3; ++k) new_from_old[t(k)] = 0;
+    }
+  }
+  Mesh crop;
+  int count = 0;
+  for (int& index : new_from_old) {
+    if (index == 0) index = count++;
+  }
+  crop.positions.resize(count, 3);
+  crop.normals.resize(count, 3);
+  for (int i = 0; i < scan.num_vertices(); ++i) {
+    if (new_from_old[i] < 0) continue;
+    crop.positions.row(new_from_old[i]) = scan.positions.row(i);
+    crop.normals.row(new_from_old[i]) = normals.row(i);
+  }
+  crop.triangles.resize(static_cast<int>(kept_triangles.size()), 3);
+  for (size_t k = 0; k < kept_triangles.size(); ++k) {
+    for (int c = 0; c < 3; ++c) {
+      crop.triangles(k, c) = new_from_old[scan.triangles(kept_triangles[k], c)];
+    }
+  }
+  return crop;
+}
+
 // The pairs of one SICP iteration, both directions stacked: residual i is
 // s R source_i + t - target_i (or its component along normal_i).
 struct PairSet {
@@ -93,7 +154,7 @@ PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_samp
   Pairs backward;
   Points backward_targets, backward_normals;
   if (scene.template_surface != nullptr) {
-    // Scan points near the template: within its bounding radius (about 2 r_T) of its centroid.
+    // Scan points near the template: within 2.5 h of its centroid (its vertices reach ~2 h).
     const Eigen::Vector3d centre = pose * scene.tmpl.centroid;
     std::vector<int> chosen = scene.cloud.WithinRadius(centre, 2.5 * h);
     // The same scan points from one iteration to the next (lowest fixed random rank first), so
@@ -367,19 +428,21 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   }
   const AlignTemplate tmpl = MakeAlignTemplate(template_mesh);
 
-  auto index_begin = std::chrono::steady_clock::now();
-  const SurfaceIndex scan_surface(scan);
-  std::unique_ptr<SurfaceIndex> template_surface;
-  if (options.symmetric) template_surface = std::make_unique<SurfaceIndex>(template_mesh);
+  AlignResult result;
+  result.template_radius = tmpl.radius;
+  // SurfaceIndex's own rule: the mesh's normals when present, else area-weighted ones.
+  const Points scan_normals =
+      scan.has_normals() ? scan.normals : VertexNormals(scan.positions, scan.triangles);
   // The cloud's voxel: 1/100 of the scan's RMS radius, far below the search's tolerances
   // (a twentieth of the template size) yet a tenth or less of a 100k-vertex scan.
   const Eigen::RowVector3d q_bar = scan.positions.colwise().mean();
   const double scan_radius =
       std::sqrt((scan.positions.rowwise() - q_bar).rowwise().squaredNorm().mean());
-  const ScanCloud cloud(scan.positions, scan_surface.vertex_normals(), scan_radius / 100.0);
-  AlignResult result;
-  result.index_seconds = Seconds(index_begin);
-  result.template_radius = tmpl.radius;
+  if (!(scan_radius > 0.0) || !std::isfinite(scan_radius)) {
+    ThrowExpected("scan", "finite vertices spread in space",
+                  "an RMS radius of " + Str(scan_radius));
+  }
+  const ScanCloud cloud(scan.positions, scan_normals, scan_radius / 100.0);
 
   const Sim3 centroid_start = CentroidStart(template_mesh, scan, options.estimate_scale);
   Sim3 start = centroid_start;
@@ -394,12 +457,31 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   result.initial_scan_from_template = start;
   result.search_seconds = Seconds(search_begin);
 
+  // The exact closest-point index covers only what the SICP iterations can reach: with a
+  // distance limit, the scan within (the limit + 0.05 h for the pose still moving) of the
+  // template at the start. The scalp, hair and shoulders beyond cannot pair, so the pairs are
+  // those of the whole scan, at a fraction of the index's cost.
+  const auto index_begin = std::chrono::steady_clock::now();
+  std::unique_ptr<SurfaceIndex> scan_surface;
+  if (options.reject_distance > 0.0) {
+    const double h = start.scale * tmpl.radius;
+    const Mesh near = CropScan(scan, scan_normals, start.Apply(tmpl.positions),
+                               (options.reject_distance + 0.05) * h);
+    VLOG(1) << "scan index over " << near.num_triangles() << " of " << scan.num_triangles()
+            << " triangles (those near the start)";
+    if (near.num_triangles() > 0) scan_surface = std::make_unique<SurfaceIndex>(near);
+  }
+  if (scan_surface == nullptr) scan_surface = std::make_unique<SurfaceIndex>(scan);
+  std::unique_ptr<SurfaceIndex> template_surface;
+  if (options.symmetric) template_surface = std::make_unique<SurfaceIndex>(template_mesh);
+  result.index_seconds = Seconds(index_begin);
+
   const std::vector<int> template_sample =
       RandomSubset(tmpl.positions.rows(), options.sample, options.seed);
   std::vector<std::uint64_t> cloud_rank(cloud.size());
   std::mt19937_64 rank_rng(options.seed + 2);
   for (std::uint64_t& rank : cloud_rank) rank = rank_rng();
-  const Scene scene{tmpl, scan_surface, template_surface.get(), cloud, cloud_rank};
+  const Scene scene{tmpl, *scan_surface, template_surface.get(), cloud, cloud_rank};
   StageResult stage = RunSicp(scene, template_sample, start, options);
   result.scan_from_template = stage.pose;
   result.history = stage.history;

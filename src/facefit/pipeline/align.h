@@ -5,16 +5,30 @@
 //   Align(template, scan, options) -> scan_from_template (p_scan = s R p_template + t)
 //
 // 1. Start. init=centroid is the paper's eq. 3 (s0 from mean distances to the centroids, R = I,
-//    centroids matched). init=global (the default) searches instead: starting rotations up to
-//    `init_max_rotation_deg`, starting scales around s0 and starting positions spread over the
-//    scan, each hypothesis scored, the best refined by a short robust SICP and scored again (see
-//    align.cc for the stages). It survives the scalp, neck and shoulders that bias eq. 3 and the
-//    rotations that defeat R = I.
+//    centroids matched). init=global (the default) searches instead, on the scan's vertices
+//    thinned to a voxel grid of 1/100 of the scan's RMS radius (align_search.h):
+//    a. 4032 raw hypotheses (with the defaults): scales s0 x {1.3, 1, 0.77, 0.6, 0.46, 0.35} (extra geometry
+//       inflates s0), the identity and rotations by 20 degrees about +-x, +-y, +-z (more rings
+//       when init_max_rotation_deg > 30), and the template's middle vertex placed on 96 scan
+//       points spread by farthest-point sampling. Each is scored by the fraction of 64 template
+//       vertices landing within about 0.1 h of scan points with compatible normals (occupancy
+//       grids, one per scale).
+//    b. The 16 best distinct ones refined by a short robust SICP on the thinned scan (nearest
+//       points, normals within 60 degrees, a distance threshold annealed from 0.5 h to 0.04 h,
+//       point-to-plane steps, scale within x1.5), by successive halving: all for 5 iterations
+//       on 128 vertices, the best 6 to iteration 14 and the best 3 to 20 on 256, scored by the
+//       fraction of vertices within 0.1 h, then 0.05 h, of a compatible scan point. That score
+//       is scale-aware: a template shrinking onto part of the scan does not gain by it, as it
+//       would by an RMS. The winner starts the SICP iterations.
+//    This survives the scalp, hair, neck and shoulders that bias eq. 3 and the rotations (up to
+//    init_max_rotation_deg) that defeat R = I.
 // 2. SICP iterations: closest points on the scan surface (correspond/pairs.h) for the sampled
-//    template vertices (and, with `symmetric`, from sampled scan vertices to the template), the
-//    rejection rules, then a similarity solve (closed form or Ceres, point-to-point or
-//    point-to-plane, any robust loss of solvers/ceres/loss_registry.h), until the relative change
-//    of the RMS falls below `tolerance`.
+//    template vertices and, with `symmetric`, closest points on the template for as many
+//    (thinned) scan vertices within 2.5 h of the template's centroid (the same ones every
+//    iteration; those meeting the template's boundary, i.e. neck, hair, shoulders, are always
+//    rejected); the rejection rules; then one similarity solve (closed form or Ceres,
+//    point-to-point or point-to-plane, any robust loss of solvers/ceres/loss_registry.h), until
+//    the relative change of the RMS falls below `tolerance`.
 //
 // Units: every length option is relative to the "template size" h = s * r_T, where r_T is the
 // RMS distance of the template's vertices from their centroid (template units) and s the current
@@ -122,8 +136,10 @@ struct AlignResult {
   bool converged = false;   // Tolerance reached and no warning.
   std::string warning;      // Empty, or why the result is not to be trusted (scale collapse...).
   double seconds = 0.0;     // Wall time of Align, including the surface index build.
-  double index_seconds = 0.0;   // Part of `seconds` spent building closest-point indices.
-  double search_seconds = 0.0;  // Part of `seconds` spent finding the start (init=global).
+  // Part of `seconds` spent building the exact closest-point indices (of the scan near the
+  // start, and of the template for symmetric pairs).
+  double index_seconds = 0.0;
+  double search_seconds = 0.0;  // Part of `seconds` spent finding the start.
   // Fraction of template vertices with a scan point within 0.05 h whose normals agree within 60
   // degrees, at the final pose (the global search's score; 1 = the whole template lies on the
   // scan).

@@ -16,13 +16,6 @@
 #include "facefit/util/errors.h"
 #include "solvers/closed_form/umeyama.h"
 
-#ifndef FACEFIT_KEPT
-#define FACEFIT_KEPT 24
-#define FACEFIT_R1_IT 6
-#define FACEFIT_R1_SURV 8
-#define FACEFIT_R1_SAMPLE 256
-#endif
-
 namespace facefit {
 namespace {
 
@@ -114,7 +107,9 @@ ScanCloud::ScanCloud(const Points& positions, const Points& normals, double voxe
                               static_cast<std::uint64_t>(cell(2));
     if (first_in_voxel.emplace(key, i).second) kept.push_back(i);
   }
-  CHECK(!kept.empty());
+  if (kept.empty()) {
+    ThrowExpected("scan", "triangles with a non-zero area", "only degenerate triangles");
+  }
   positions_.resize(static_cast<int>(kept.size()), 3);
   normals_.resize(static_cast<int>(kept.size()), 3);
   for (size_t k = 0; k < kept.size(); ++k) {
@@ -128,16 +123,6 @@ ScanCloud::ScanCloud(const Points& positions, const Points& normals, double voxe
 }
 
 ScanCloud::~ScanCloud() = default;
-
-int ScanCloud::Nearest(const Eigen::Vector3d& query, double* squared_distance) const {
-  std::uint32_t index = 0;
-  double squared = 0.0;
-  nanoflann::KNNResultSet<double, std::uint32_t> result(1);
-  result.init(&index, &squared);
-  tree_->index->findNeighbors(result, query.data(), nanoflann::SearchParams(0, 0.0f, false));
-  *squared_distance = squared;
-  return static_cast<int>(index);
-}
 
 namespace {
 
@@ -201,26 +186,20 @@ double InlierFraction(const AlignTemplate& tmpl, const std::vector<int>& sample,
 namespace {
 
 // Starting rotations: the identity, then rings of rotations by multiples of kRotationStepDeg
-// about 14 axes (the 6 face and 8 corner directions of a cube) up to max_deg.
+// about the six axis directions +-x, +-y, +-z, up to max_deg (one ring of 6 for 30 degrees).
+// The refinement of stage 2 closes the remaining gap (up to ~15 degrees) to any rotation in
+// between.
 constexpr double kRotationStepDeg = 20.0;
 
-std::vector<Eigen::Matrix3d> RotationHypotheses(double max_deg, bool axis_aligned_only) {
+std::vector<Eigen::Matrix3d> RotationHypotheses(double max_deg) {
   std::vector<Eigen::Matrix3d> rotations = {Eigen::Matrix3d::Identity()};
-  std::vector<Eigen::Vector3d> axes;
-  for (int k = 0; k < 3; ++k) {
-    axes.push_back(Eigen::Vector3d::Unit(k));
-    axes.push_back(-Eigen::Vector3d::Unit(k));
-  }
-  if (!axis_aligned_only) {
-    for (int code = 0; code < 8; ++code) {
-      axes.push_back(Eigen::Vector3d((code & 1) ? 1 : -1, (code & 2) ? 1 : -1, (code & 4) ? 1 : -1)
-                         .normalized());
-    }
-  }
   for (double angle = kRotationStepDeg; angle < max_deg + 0.5 * kRotationStepDeg;
        angle += kRotationStepDeg) {
-    for (const Eigen::Vector3d& axis : axes) {
-      rotations.push_back(Eigen::AngleAxisd(angle * M_PI / 180.0, axis).toRotationMatrix());
+    for (int k = 0; k < 3; ++k) {
+      for (const double sign : {1.0, -1.0}) {
+        rotations.push_back(
+            Eigen::AngleAxisd(angle * M_PI / 180.0, sign * Eigen::Vector3d::Unit(k)).toRotationMatrix());
+      }
     }
   }
   return rotations;
@@ -403,12 +382,12 @@ GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& clou
   constexpr int kAnchors = 96;
   constexpr int kCoarseSample = 64;
   constexpr double kCoarseCell = 0.1;
-  constexpr int kKept = FACEFIT_KEPT;
+  constexpr int kKept = 16;
   const std::vector<double> scale_factors =
       options.estimate_scale ? std::vector<double>{1.3, 1.0, 0.77, 0.6, 0.46, 0.35}
                              : std::vector<double>{1.0};
   const std::vector<Eigen::Matrix3d> rotations =
-      RotationHypotheses(options.init_max_rotation_deg, /*axis_aligned_only=*/true);
+      RotationHypotheses(options.init_max_rotation_deg);
   // Anchors spread by farthest-point sampling over at most 2000 evenly strided cloud points
   // (sampling the whole cloud would cost kAnchors passes over it for no visible gain).
   const int stride = std::max(1, cloud.size() / 2000);
@@ -477,9 +456,9 @@ GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& clou
   // of successive halving: all for a few iterations, the best third for more, the best three to
   // the end, each round scored finer. The winner goes on to the SICP iterations on the surface.
   constexpr int kRefineSample = 256;
-  constexpr int kRound1Iterations = FACEFIT_R1_IT;
-  constexpr size_t kRound1Survivors = FACEFIT_R1_SURV;
-  constexpr int kRound1Sample = FACEFIT_R1_SAMPLE;
+  constexpr int kRound1Iterations = 5;
+  constexpr size_t kRound1Survivors = 6;
+  constexpr int kRound1Sample = 128;
   constexpr int kTotalIterations = 20;
   struct Round {
     int end_iteration;
@@ -517,9 +496,11 @@ GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& clou
   }
   int begin_iteration = 0;
   for (const Round& round : rounds) {
-    const Points points = refine_points.topRows(round.sample);
-    const Points normals = refine_normals.topRows(round.sample);
-    const std::vector<int> scored(refine_sample.begin(), refine_sample.begin() + round.sample);
+    // A template smaller than the sample uses all its vertices.
+    const int count = std::min(round.sample, static_cast<int>(refine_sample.size()));
+    const Points points = refine_points.topRows(count);
+    const Points normals = refine_normals.topRows(count);
+    const std::vector<int> scored(refine_sample.begin(), refine_sample.begin() + count);
     for (Candidate& candidate : candidates) {
       RefineOnCloud(tmpl, points, normals, cloud, candidate.bounds,
                     options.estimate_scale, begin_iteration, round.end_iteration, kTotalIterations,

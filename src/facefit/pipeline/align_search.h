@@ -40,10 +40,9 @@ class ScanCloud {
   ScanCloud(const ScanCloud&) = delete;
   ScanCloud& operator=(const ScanCloud&) = delete;
 
-  // Index of the nearest cloud point and its squared distance.
-  int Nearest(const Eigen::Vector3d& query, double* squared_distance) const;
-  // Like Nearest, but only within `radius`: -1 when no cloud point is that close. Much faster
-  // than Nearest for queries far from the cloud (a bad hypothesis).
+  // Index of the nearest cloud point within `radius` (and its squared distance), or -1 when no
+  // cloud point is that close. The bound makes queries far from the cloud (a bad hypothesis)
+  // cheap.
   int NearestWithin(const Eigen::Vector3d& query, double radius, double* squared_distance) const;
   // Indices of the cloud points within `radius` of `center`.
   std::vector<int> WithinRadius(const Eigen::Vector3d& center, double radius) const;

@@ -56,8 +56,9 @@ void ShellFitOptions::Check() const {
                   std::to_string(max_normal_angle_deg));
   }
   if (!IsNonNegativeFinite(max_distance)) {
-    ThrowExpected("ShellFitOptions::max_distance", ">= 0 (a fraction of the template size; 0 "
-                  "disables)", std::to_string(max_distance));
+    ThrowExpected("ShellFitOptions::max_distance",
+                  ">= 0 (a fraction of the template size; 0 disables)",
+                  std::to_string(max_distance));
   }
   if (!IsNonNegativeFinite(max_distance_median_multiple)) {
     ThrowExpected("ShellFitOptions::max_distance_median_multiple", ">= 0 (0 disables)",
@@ -133,7 +134,7 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
   const bool closed_form = options_.solver == FitSolver::kClosedForm;
 
   Points d = Points::Zero(n, 3);
-  const Points* start = initial_positions != nullptr ? initial_positions
+  const Points* start = initial_positions != nullptr            ? initial_positions
                         : options_.initial_positions.rows() > 0 ? &options_.initial_positions
                                                                 : nullptr;
   if (start != nullptr) {
@@ -157,10 +158,10 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
   result.template_size = h;
   result.setup_seconds = setup_seconds_;
   result.energy_name = ShellEnergyName(options_.shell.energy);
-  result.solver = closed_form ? "closed_form (" +
-                                    ShellLinearSolverName(options_.shell.linear_solver) + ")"
-                              : "ceres (" + CeresName(options_.ceres.linear_solver) + ", " +
-                                    CeresName(options_.ceres.trust_region) + ")";
+  result.solver = closed_form
+                      ? "closed_form (" + ShellLinearSolverName(options_.shell.linear_solver) + ")"
+                      : "ceres (" + CeresName(options_.ceres.linear_solver) + ", " +
+                            CeresName(options_.ceres.trust_region) + ")";
   result.shell_system = system_;
 
   auto find_pairs = [&](const Points& displacements) {
@@ -217,10 +218,9 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
       // image = G(d): the minimiser for the pairs found from d, warm-started at d.
       Points image = d;
       if (closed_form) {
-        const IrlsOutcome outcome =
-            SolveShellIrls(system_.get(), coefficients.ks, coefficients.kb, coefficients.kc,
-                           targets, weights, loss.get(), options_.irls_iterations,
-                           options_.irls_tolerance * h, &image);
+        const IrlsOutcome outcome = SolveShellIrls(
+            system_.get(), coefficients.ks, coefficients.kb, coefficients.kc, targets, weights,
+            loss.get(), options_.irls_iterations, options_.irls_tolerance * h, &image);
         report.solver_iterations += outcome.solves;
       } else {
         ShellProblem problem(&image);
@@ -276,8 +276,8 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
     }
     report.seconds = stage_stopwatch.Seconds();
     VLOG(1) << "stage " << report.stage << ": ks " << report.ks << " kb " << report.kb << " rms "
-            << report.rms << " accepted " << report.accepted_fraction << " energy "
-            << report.energy << " (" << report.seconds << " s)";
+            << report.rms << " accepted " << report.accepted_fraction << " energy " << report.energy
+            << " (" << report.seconds << " s)";
     result.stages.push_back(std::move(report));
   }
 

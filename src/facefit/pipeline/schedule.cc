@@ -23,7 +23,8 @@ void ScheduleOptions::Check() const {
   if (!IsPositiveFinite(ks_start)) {
     ThrowExpected("ks_start", "a positive finite number", Number(ks_start));
   }
-  if (!IsPositiveFinite(ks_end)) ThrowExpected("ks_end", "a positive finite number", Number(ks_end));
+  if (!IsPositiveFinite(ks_end))
+    ThrowExpected("ks_end", "a positive finite number", Number(ks_end));
   if (ks_end > ks_start) {
     ThrowExpected("ks_end", "at most ks_start = " + Number(ks_start) + " (the schedule relaxes)",
                   Number(ks_end));
@@ -39,8 +40,7 @@ void ScheduleOptions::Check() const {
                     Number(kb_end));
     }
     if (kb_end > kb_start) {
-      ThrowExpected("kb_end",
-                    "at most kb_start = " + Number(kb_start) + " (the schedule relaxes)",
+      ThrowExpected("kb_end", "at most kb_start = " + Number(kb_start) + " (the schedule relaxes)",
                     Number(kb_end));
     }
   }

@@ -25,11 +25,13 @@ struct ScheduleOptions {
   double kb_end = 1.0;
   // Fit coefficient of every stage, > 0. Default 2 (the paper).
   double kc = 2.0;
-  // Number of stages, in [1, 1000]. Default 6 (see configs/*.flags for the measurements).
-  int stages = 6;
+  // Number of stages, in [1, 1000]. Default 5 (with 5 iterations each: the measurements are in
+  // configs/paper.flags).
+  int stages = 5;
   // Fit iterations (correspondences re-found, then one shell solve) per stage, in [1, 1000].
-  // Default 2.
-  int iterations_per_stage = 2;
+  // Default 5: the fit converges like ICP, and more iterations kept lowering the vertex error
+  // (12 iterations: 1.99 mm on synthetic faces, 25: 1.80, 60: 1.57).
+  int iterations_per_stage = 5;
 
   // Throws InputError naming the field when a value is out of range or contradicts another
   // (ks_end > ks_start, ...).

@@ -22,8 +22,8 @@ IrlsOutcome SolveShellIrls(ShellSystem* system, double ks, double kb, double kc,
     if (loss != nullptr) {
       for (int i = 0; i < n; ++i) {
         if (weights[i] > 0.0) {
-          solve_weights[i] = weights[i] * LossWeight(loss, (displacements->row(i) -
-                                                            targets.row(i)).squaredNorm());
+          solve_weights[i] =
+              weights[i] * LossWeight(loss, (displacements->row(i) - targets.row(i)).squaredNorm());
         }
       }
     }
@@ -40,8 +40,7 @@ IrlsOutcome SolveShellIrls(ShellSystem* system, double ks, double kb, double kc,
 }
 
 double RobustFitEnergy(const Points& displacements, const Points& targets,
-                       const Eigen::VectorXd& weights, double kc,
-                       const ceres::LossFunction* loss) {
+                       const Eigen::VectorXd& weights, double kc, const ceres::LossFunction* loss) {
   double energy = 0.0;
   for (int i = 0; i < weights.size(); ++i) {
     if (!(weights[i] > 0.0)) continue;

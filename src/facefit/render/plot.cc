@@ -44,6 +44,7 @@ struct Layout {
   std::vector<std::vector<Eigen::Vector2d>> polylines;  // Per series, pixel points.
   std::vector<Rgb> colors;
   std::vector<std::string> legend;  // Per series; empty = not listed.
+  double legend_top = 0;            // y of the first legend row (top or bottom right corner).
   int text_scale = 2;
 
   double X(double x) const { return left + (x - x_lo) / (x_hi - x_lo) * (right - left); }
@@ -152,6 +153,29 @@ Layout MakeLayout(const std::vector<PlotSeries>& series, const PlotOptions& opti
     layout.colors.push_back(one.color.minCoeff() < 0 ? PaletteColor(palette_index++) : one.color);
     layout.legend.push_back(one.label);
   }
+  // A legend only when it tells series apart; in the top-right corner unless the curves pass
+  // there, else the bottom-right one.
+  int labelled = 0;
+  int legend_width = 0;
+  for (const std::string& label : layout.legend) {
+    labelled += !label.empty();
+    legend_width = std::max(legend_width, TextWidth(label, s) + 22 * s);
+  }
+  if (labelled < 2) {
+    for (std::string& label : layout.legend) label.clear();
+  }
+  const double legend_height = 12.0 * s * labelled + 4 * s;
+  auto crowded = [&](double top) {
+    for (const auto& polyline : layout.polylines) {
+      for (const Eigen::Vector2d& p : polyline) {
+        if (p.x() >= layout.right - 8 * s - legend_width && p.y() >= top - 6 * s && p.y() <= top + legend_height) return true;
+      }
+    }
+    return false;
+  };
+  layout.legend_top = layout.top + 8 * s;
+  const double bottom_top = layout.bottom - 4 * s - legend_height;
+  if (crowded(layout.legend_top) && !crowded(bottom_top)) layout.legend_top = bottom_top;
   return layout;
 }
 
@@ -219,7 +243,7 @@ std::string PlotSvg(const std::vector<PlotSeries>& series, const PlotOptions& op
   int legend_row = 0;
   for (size_t i = 0; i < l.legend.size(); ++i) {
     if (l.legend[i].empty()) continue;
-    const double y = l.top + 8 * s + legend_row++ * 12 * s;
+    const double y = l.legend_top + legend_row++ * 12 * s;
     const double x = l.right - 8 * s - 0.6 * font * l.legend[i].size() - 14 * s;
     svg << "<line x1=\"" << x << "\" y1=\"" << y << "\" x2=\"" << x + 10 * s << "\" y2=\"" << y
         << "\" stroke=\"" << SvgColor(l.colors[i]) << "\" stroke-width=\"" << s
@@ -278,7 +302,7 @@ Image PlotImage(const std::vector<PlotSeries>& series, const PlotOptions& option
   int legend_row = 0;
   for (size_t i = 0; i < l.legend.size(); ++i) {
     if (l.legend[i].empty()) continue;
-    const int y = top + 8 * s + legend_row++ * 12 * s;
+    const int y = static_cast<int>(std::lround(l.legend_top)) + legend_row++ * 12 * s;
     const int x = right - 8 * s - TextWidth(l.legend[i], s) - 14 * s;
     DrawLine(&image, x, y, x + 10 * s, y, l.colors[i], s);
     DrawText(&image, x + 13 * s, y - 4 * s, l.legend[i], black, s);

@@ -427,13 +427,27 @@ void ReportBuilder::LoadRun() {
   if (!options_.unit.empty()) units_ = options_.unit;
   summary_.unit = units_;
   if (!align_.is_null()) estimated_ = TransformOf(align_, (run_dir_ / "align.json").string());
+  // `facefit fit --out_metrics` nests its alignment in the metrics.
+  if (!estimated_ && fit_.is_object() && fit_.contains("alignment") && fit_["alignment"].is_object()) {
+    estimated_ = TransformOf(fit_["alignment"], (run_dir_ / "fit.json").string() + ": alignment");
+  }
   if (!truth_.is_null()) truth_transform_ = TransformOf(truth_, (run_dir_ / "truth.json").string());
 
   auto flag = [&](const std::string& name) { return FlagFile(name); };
+  // `facefit fit --out_metrics` records its inputs' paths.
+  auto recorded = [&](const char* key) {
+    if (fit_.is_object() && fit_.contains(key) && fit_[key].is_string() &&
+        fs::is_regular_file(fit_[key].get<std::string>())) {
+      return fit_[key].get<std::string>();
+    }
+    return std::string();
+  };
   std::string template_path = FindMeshFile(run_dir_, "template");
   if (template_path.empty()) template_path = flag("template");
+  if (template_path.empty()) template_path = recorded("template");
   std::string scan_path = FindMeshFile(run_dir_, "scan");
   if (scan_path.empty()) scan_path = flag("scan");
+  if (scan_path.empty()) scan_path = recorded("scan");
   template_ = LoadOptional(template_path);
   scan_ = LoadOptional(scan_path);
   aligned_ = LoadOptional(FindMeshFile(run_dir_, "aligned"));
@@ -639,7 +653,9 @@ void ReportBuilder::AddFit() {
       std::vector<Eigen::VectorXd> distances;
       for (const Mesh* mesh : meshes) distances.push_back(DistancesToSurface(mesh->positions, *scan_index_));
       double hi = options_.distance_max;
-      if (hi <= 0.0) hi = Summarize(distances.front()).p95;
+      // Three times the starting median misfit: the fit's progress spans the colours, while
+      // regions the scan does not cover (far from it at any stage) clamp at the top.
+      if (hi <= 0.0) hi = std::min(3.0 * Summarize(distances.front()).median, Summarize(distances.front()).p95);
       if (!(hi > 0.0)) hi = std::max(Summarize(distances.back()).max, 1e-12);
       Figure figure{"Fit", "Distance to the scan per stage (Figure 2)", {},
                     "Distance from every template vertex to the scan surface, 0 to " + Number(hi) + " " + units_ +

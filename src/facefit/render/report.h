@@ -15,7 +15,9 @@
 //                         "transform_history" (one transform per iteration) for inset overlays.
 //   D/fit.json            the fit: "stages": [{"ks", "kb", "kc", "rms" (scan units),
 //                         "accepted_fraction", "energy", "seconds", ...}], "seconds", any other
-//                         scalars.
+//                         scalars (pipeline/figures.h FitResultToJson; `facefit fit
+//                         --out_metrics=D/fit.json` writes it, with the alignment under
+//                         "alignment", used when align.json is absent).
 //   D/truth.json          synthetic runs: the true scan_from_template (same layout) and
 //                         optionally "face_width" (scan units) and "unit" (e.g. "mm", used to
 //                         label lengths). When absent, D/ground_truth.json of a synth-scan case
@@ -23,7 +25,8 @@
 //                         a run directory.
 //   D/template.EXT        the template, template frame (EXT: obj, ply, wrl, abs, abs.gz).
 //   D/scan.EXT            the scan, scan frame. When absent, --scan in flags.txt is used (a path
-//                         absolute or relative to the current directory); likewise --template.
+//                         absolute or relative to the current directory), else fit.json's
+//                         "scan"; likewise --template and "template".
 //   D/aligned.EXT         the template moved by the alignment (scan frame).
 //   D/fitted.EXT          the fitted template (scan frame, template topology).
 //   D/ground_truth.EXT    the true face in template topology (scan frame), when known.
@@ -88,9 +91,9 @@ struct ReportOptions {
   int max_stage_pictures = 10;
   // Colour map of distances and errors. Default turbo (the paper's rainbow look).
   Colormap colormap = Colormap::kTurbo;
-  // Top of the distance colour range, scan units; 0 picks the 95th percentile of the aligned
-  // template's distances to the scan (so the fit's progress shows against its starting point).
-  // >= 0. Default 0.
+  // Top of the distance colour range, scan units; 0 picks three times the median distance of the
+  // aligned template to the scan (at most its 95th percentile), so the fit's progress shows
+  // against its starting point. >= 0. Default 0.
   double distance_max = 0.0;
   // Top of the ground-truth error colour range, scan units; 0 picks the 95th percentile of the
   // final errors. >= 0. Default 0.

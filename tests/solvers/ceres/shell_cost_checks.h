@@ -31,7 +31,9 @@ inline void ExpectGradientCheckPasses(const ceres::CostFunction& cost,
     const ceres::Matrix& numeric = results.numeric_jacobians[block];
     const double size = std::max(1e-300, numeric.cwiseAbs().maxCoeff());
     EXPECT_LT((user - numeric).cwiseAbs().maxCoeff() / size, kJacobianRelativePrecision)
-        << "block " << block << "\nuser:\n" << user << "\nnumeric:\n" << numeric;
+        << "block " << block << "\nuser:\n"
+        << user << "\nnumeric:\n"
+        << numeric;
   }
 }
 

@@ -61,8 +61,7 @@ struct TwinResult {
   double energy = 0.0;
 };
 
-TwinResult SolveClosedForm(const TwinCase& c, ShellEnergy energy, double ks, double kb,
-                           double kc) {
+TwinResult SolveClosedForm(const TwinCase& c, ShellEnergy energy, double ks, double kb, double kc) {
   ShellSystemOptions options;
   options.energy = energy;
   ShellSystem system(c.operators, options);

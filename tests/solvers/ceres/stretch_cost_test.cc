@@ -69,9 +69,8 @@ TEST(StretchCost, SumOverTrianglesIsTheDirichletEnergyEvenWithObtuseTriangles) {
   double energy = 0.0;
   for (int f = 0; f < grid.num_triangles(); ++f) {
     const Eigen::Vector3i t = grid.triangles.row(f);
-    std::unique_ptr<ceres::CostFunction> cost(
-        StretchCost::Create(ks, grid.positions.row(t[0]), grid.positions.row(t[1]),
-                            grid.positions.row(t[2])));
+    std::unique_ptr<ceres::CostFunction> cost(StretchCost::Create(
+        ks, grid.positions.row(t[0]), grid.positions.row(t[1]), grid.positions.row(t[2])));
     const double* blocks[] = {d.row(t[0]).data(), d.row(t[1]).data(), d.row(t[2]).data()};
     double residuals[9];
     ASSERT_TRUE(cost->Evaluate(blocks, residuals, nullptr));

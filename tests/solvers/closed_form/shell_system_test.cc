@@ -71,9 +71,9 @@ TEST_P(ShellSystemTest, EveryBackendReachesTheMinimiser) {
   const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 3.0);
   const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 1);
   Eigen::MatrixXd reference;
-  for (ShellLinearSolver solver : {ShellLinearSolver::kCholmodSupernodal,
-                                   ShellLinearSolver::kSimplicialLdlt,
-                                   ShellLinearSolver::kConjugateGradient}) {
+  for (ShellLinearSolver solver :
+       {ShellLinearSolver::kCholmodSupernodal, ShellLinearSolver::kSimplicialLdlt,
+        ShellLinearSolver::kConjugateGradient}) {
     ShellSystemOptions options;
     options.energy = GetParam();
     options.linear_solver = solver;
@@ -128,7 +128,7 @@ TEST_P(ShellSystemTest, LowRankUpdateOfTheFactorEqualsARefactorisation) {
   Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.6, 7);
   updated.Factorize(5.0, 2.0, 2.0, w);
   for (int i : {3, 17, 40, 41, 100}) w[i] = 1.0 - w[i];  // Accept some pairs, reject others.
-  w[60] = 0.3;  // An IRLS-like fractional weight.
+  w[60] = 0.3;                                           // An IRLS-like fractional weight.
   updated.Factorize(5.0, 2.0, 2.0, w);
   EXPECT_EQ(updated.num_factorizations(), 1);
   EXPECT_EQ(updated.num_updates(), 1);
