@@ -4,6 +4,7 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -11,7 +12,9 @@
 
 #include "apps/command.h"
 #include "apps/flags_common.h"
+#include "apps/flags_report.h"
 #include "apps/flags_sicp.h"
+#include "apps/run_report.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/io/transform_json.h"
 #include "facefit/pipeline/align.h"
@@ -88,6 +91,19 @@ int RunAlign(const std::vector<std::string>& positional) {
   if (!FLAGS_out_mesh.empty()) CheckOutputIsNotInput(FLAGS_out_mesh, inputs);
   if (!FLAGS_out_transform.empty()) CheckOutputIsNotInput(FLAGS_out_transform, inputs);
   if (!FLAGS_out_mesh.empty()) MeshFormatOf(FLAGS_out_mesh);  // Refuse a bad extension early.
+  for (const std::string& output : {FLAGS_out_mesh, FLAGS_out_transform}) {
+    if (!output.empty()) CheckOutputFolderExists(output);
+  }
+  if (FLAGS_report && FLAGS_out_dir.empty() && FLAGS_out_transform.empty() && FLAGS_out_mesh.empty()) {
+    ThrowExpected("--report", "--out_dir (or an output whose folder becomes the run directory)",
+                  "no output");
+  }
+  const std::string run_dir =
+      FLAGS_report ? ReportRunDir(FLAGS_out_dir, FLAGS_out_transform.empty() ? FLAGS_out_mesh
+                                                                            : FLAGS_out_transform)
+                   : "";
+  if (FLAGS_report) CheckRunDirOutputs(run_dir, inputs);
+  const ReportOptions report_options = ReportOptionsFromFlags();
 
   const Mesh template_mesh = ReadMesh(FLAGS_template);
   const Mesh scan = ReadMesh(FLAGS_scan);
@@ -99,6 +115,11 @@ int RunAlign(const std::vector<std::string>& positional) {
   if (!FLAGS_out_mesh.empty()) {
     WriteMesh(FLAGS_out_mesh, MovedTemplate(template_mesh, result.scan_from_template));
   }
+  if (FLAGS_report) {
+    WriteRunWithReport(run_dir, template_mesh, scan, result, nullptr, SetFlags(), report_options);
+    std::cout << "report: " << (std::filesystem::path(run_dir) / "report" / "index.html").string()
+              << "\n";
+  }
   return 0;
 }
 
@@ -106,9 +127,9 @@ int RunAlign(const std::vector<std::string>& positional) {
 
 FACEFIT_REGISTER_COMMAND("align", "Similarity (scale, rotation, translation) of a template onto a scan (SICP)",
                          "--template=T.obj --scan=S.ply [--out_mesh=A.obj] [--out_transform=X.json] "
-                         "[--flagfile=configs/paper.flags]",
-                         {"cmd_align.cc", "template", "scan", "out_mesh", "seed", "flags_sicp.cc",
-                          "flags_loss.cc", "solver"},
+                         "[--report [--out_dir=D]] [--flagfile=configs/paper.flags]",
+                         {"cmd_align.cc", "template", "scan", "out_mesh", "out_dir", "seed",
+                          "flags_sicp.cc", "flags_loss.cc", "flags_report.cc", "solver"},
                          RunAlign);
 
 }  // namespace facefit::app

@@ -335,6 +335,13 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
     const AlignResult align = Align(*c.template_mesh, c.scan, sicp_options);
     start = align.scan_from_template;
     row.align_seconds = align.seconds;
+    const PoseRefineOptions refine = PoseRefineOptionsFromFlags();
+    if (refine.rounds > 0) {
+      const PoseRefineResult refined =
+          RefinePoseByFit(*c.template_mesh, SurfaceIndex(c.scan), start, options, refine);
+      start = refined.scan_from_template;
+      row.align_seconds += refined.seconds;
+    }
   }
   if (pose == "sicp" && c.has_reference_pose) {
     row.pose_rotation_deg = RotationAngleDeg(start.rotation, c.reference_pose.rotation);

@@ -21,9 +21,9 @@
 #include "apps/flags_fit.h"
 #include "apps/flags_sicp.h"
 #include "apps/flags_report.h"
+#include "apps/run_report.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/pipeline/align.h"
-#include "facefit/pipeline/figures.h"
 #include "facefit/pipeline/fit.h"
 #include "facefit/render/report.h"
 #include "facefit/synth/face_model.h"
@@ -38,7 +38,7 @@ DEFINE_string(demo_real, "auto",
               "auto (when the data folder has them)|on (fail without them)|off.");
 DEFINE_bool(demo_synthetic, true,
             "Run the synthetic face (true) or only the real scan (false, needs the data folder).");
-DEFINE_string(demo_data_dir, "",
+DEFINE_string(data_dir, "",
               "The shared data folder (holding meshmonk/); empty looks for ../shared/data from "
               "the current directory.");
 
@@ -76,28 +76,18 @@ RunSummary AlignFitReport(const std::string& run_dir, const Mesh& template_mesh,
             << " % of vertices matched, " << Seconds(fit.seconds) << std::endl;
 
   const auto start = std::chrono::steady_clock::now();
-  WriteMesh((fs::path(run_dir) / "template.obj").string(), template_mesh);
-  WriteAlignRun(run_dir, template_mesh, align);
-  WriteFitRun(run_dir, fit);
-  WriteRunFlags(run_dir, flags);
-  const ViewFrame scan_frame = report_options.template_frame.Rotated(align.scan_from_template.rotation);
-  std::vector<Figure> figures = MakeAlignFigures(run_dir, template_mesh, scan, align,
-                                                 report_options.template_frame, report_options.pictures);
-  for (Figure& figure : MakeFitFigures(run_dir, fit, scan_frame, report_options.pictures)) {
-    figures.push_back(figure);
-  }
-  WriteFigures(run_dir, figures);
-  const RunSummary summary = WriteRunReport(run_dir, report_options);
+  const RunSummary summary =
+      WriteRunWithReport(run_dir, template_mesh, scan, align, &fit, flags, report_options);
   std::cout << "  report " << Seconds(SecondsSince(start)) << std::endl;
   return summary;
 }
 
 std::string DataDir() {
-  if (!FLAGS_demo_data_dir.empty()) {
-    if (!fs::is_directory(FLAGS_demo_data_dir)) {
-      ThrowExpected("--demo_data_dir", "an existing folder", "'" + FLAGS_demo_data_dir + "'");
+  if (!FLAGS_data_dir.empty()) {
+    if (!fs::is_directory(FLAGS_data_dir)) {
+      ThrowExpected("--data_dir", "an existing folder", "'" + FLAGS_data_dir + "'");
     }
-    return FLAGS_demo_data_dir;
+    return FLAGS_data_dir;
   }
   return fs::is_directory("../shared/data") ? "../shared/data" : "";
 }
@@ -191,7 +181,7 @@ int RunDemo(const std::vector<std::string>& positional) {
     std::cout << FormatRunSummary(real) << std::flush;
   } else {
     std::cout << "[2/2] real scan skipped ("
-              << (FLAGS_demo_real == "off" ? "--demo_real=off" : "no ../shared/data/meshmonk; see --demo_data_dir")
+              << (FLAGS_demo_real == "off" ? "--demo_real=off" : "no ../shared/data/meshmonk; see --data_dir")
               << ")" << std::endl;
   }
   WriteIndex(out_dir, runs);

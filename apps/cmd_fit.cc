@@ -17,7 +17,9 @@
 #include "apps/command.h"
 #include "apps/flags_common.h"
 #include "apps/flags_fit.h"
+#include "apps/flags_report.h"
 #include "apps/flags_sicp.h"
+#include "apps/run_report.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/io/transform_json.h"
 #include "facefit/pipeline/align.h"
@@ -102,9 +104,14 @@ int RunFit(const std::vector<std::string>& positional) {
   CheckOutputIsNotInput(FLAGS_out_mesh, inputs);
   if (!FLAGS_out_metrics.empty()) CheckOutputIsNotInput(FLAGS_out_metrics, inputs);
   MeshFormatOf(FLAGS_out_mesh);  // Refuse an unknown output extension before the work.
+  CheckOutputFolderExists(FLAGS_out_mesh);
+  if (!FLAGS_out_metrics.empty()) CheckOutputFolderExists(FLAGS_out_metrics);
+  const std::string run_dir = FLAGS_report ? ReportRunDir(FLAGS_out_dir, FLAGS_out_mesh) : "";
+  if (FLAGS_report) CheckRunDirOutputs(run_dir, inputs);
+  const ReportOptions report_options = ReportOptionsFromFlags();
 
   ShellFitOptions fit_options = ShellFitOptionsFromFlags();
-  fit_options.keep_stage_positions = !FLAGS_save_stages.empty();
+  fit_options.keep_stage_positions = !FLAGS_save_stages.empty() || FLAGS_report;
   const SicpOptions sicp_options = SicpOptionsFromFlags();
 
   const Mesh template_mesh = ReadMesh(FLAGS_template);
@@ -115,13 +122,17 @@ int RunFit(const std::vector<std::string>& positional) {
 
   nlohmann::json alignment;
   Sim3 scan_from_template;
+  AlignResult align;  // Only the pose when --transform gives it.
   if (!FLAGS_transform.empty()) {
     scan_from_template = ReadSim3Json(FLAGS_transform);
+    align.scan_from_template = scan_from_template;
+    align.initial_scan_from_template = scan_from_template;
+    align.converged = true;  // A given pose is taken as final.
     alignment["source"] = FLAGS_transform;
     std::printf("alignment: from %s (scale %.6g)\n", FLAGS_transform.c_str(),
                 scan_from_template.scale);
   } else {
-    const AlignResult align = Align(template_mesh, scan, sicp_options);
+    align = Align(template_mesh, scan, sicp_options);
     scan_from_template = align.scan_from_template;
     alignment = AlignResultToJson(align);
     alignment["source"] = "sicp";
@@ -129,6 +140,19 @@ int RunFit(const std::vector<std::string>& positional) {
                 align.iterations, align.rms_history.empty() ? 0.0 : align.rms_history.back(),
                 scan_from_template.scale, align.seconds, align.converged ? "" : " (not converged)");
     if (!align.warning.empty()) std::printf("alignment warning: %s\n", align.warning.c_str());
+  }
+  const PoseRefineOptions refine_options = PoseRefineOptionsFromFlags();
+  if (refine_options.rounds > 0) {
+    const PoseRefineResult refined = RefinePoseByFit(template_mesh, SurfaceIndex(scan),
+                                                     scan_from_template, fit_options,
+                                                     refine_options);
+    alignment["before_refinement"] = Sim3ToJson(scan_from_template);
+    alignment["refinement_rounds"] = refined.history.size();
+    alignment["refinement_seconds"] = refined.seconds;
+    scan_from_template = refined.scan_from_template;
+    align.scan_from_template = scan_from_template;
+    std::printf("pose refined by %zu probe fits: scale %.6g, %.3f s\n", refined.history.size(),
+                scan_from_template.scale, refined.seconds);
   }
   alignment["scan_from_template"] = Sim3ToJson(scan_from_template);
 
@@ -157,6 +181,11 @@ int RunFit(const std::vector<std::string>& positional) {
     std::printf(", %s", FLAGS_out_metrics.c_str());
   }
   std::printf("\n");
+  if (FLAGS_report) {
+    WriteRunWithReport(run_dir, template_mesh, scan, align, &fit, SetFlags(), report_options);
+    std::printf("report: %s\n",
+                (std::filesystem::path(run_dir) / "report" / "index.html").string().c_str());
+  }
   return 0;
 }
 
@@ -165,9 +194,10 @@ int RunFit(const std::vector<std::string>& positional) {
 FACEFIT_REGISTER_COMMAND(
     "fit", "Align (SICP) and fit the template onto a scan (thin shell)",
     "--template=T.obj --scan=S.ply --out_mesh=F.obj [--out_metrics=M.json] "
-    "[--transform=X.json] [--save_stages=DIR] [--flagfile=configs/paper.flags]",
-    {"cmd_fit.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc", "template", "scan",
-     "out_mesh"},
+    "[--transform=X.json] [--save_stages=DIR] [--report [--out_dir=D]] "
+    "[--flagfile=configs/paper.flags]",
+    {"cmd_fit.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc", "flags_report.cc",
+     "template", "scan", "out_mesh", "out_dir"},
     RunFit);
 
 }  // namespace facefit::app

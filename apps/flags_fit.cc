@@ -65,6 +65,11 @@ DEFINE_double(fit_loss_scale, 0.01,
               "Where --fit_loss bends, as a fraction of the template size (> 0).");
 DEFINE_int32(irls_iterations, 3,
              "Closed form with a robust --fit_loss: reweighted solves per fit iteration (>= 1).");
+DEFINE_int32(refine_pose_rounds, 0,
+             "Re-estimate the alignment from probe fits before the fit (pipeline/pose_refine.h): "
+             "rounds in [0, 20]; 0 fits from the alignment as it is.");
+DEFINE_int32(refine_pose_probe_stages, 3,
+             "Annealing stages of each pose-refinement probe fit (>= 1).");
 DEFINE_string(ceres_linear_solver, "sparse_normal_cholesky",
               "--solver=ceres: linear solver. Options are: sparse_normal_cholesky|cgnr|"
               "iterative_schur|sparse_schur|dense_qr|dense_normal_cholesky (dense ones up to "
@@ -128,6 +133,19 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   } catch (const InputError& error) {
     // Field names equal flag names (ks_end, stages, ...); say they came from flags.
     throw InputError(std::string("fit flags: ") + error.what());
+  }
+  return options;
+}
+
+PoseRefineOptions PoseRefineOptionsFromFlags() {
+  PoseRefineOptions options;
+  options.rounds = FLAGS_refine_pose_rounds;
+  options.probe_stages = FLAGS_refine_pose_probe_stages;
+  try {
+    options.Check();
+  } catch (const InputError& error) {
+    throw InputError(std::string("--refine_pose_rounds / --refine_pose_probe_stages: ") +
+                     error.what());
   }
   return options;
 }

@@ -4,6 +4,7 @@
 #include <gflags/gflags.h>
 
 #include "facefit/pipeline/fit.h"
+#include "facefit/pipeline/pose_refine.h"
 
 DECLARE_string(energy);
 DECLARE_string(solver);
@@ -26,6 +27,8 @@ DECLARE_double(fit_max_distance_median);
 DECLARE_string(fit_loss);
 DECLARE_double(fit_loss_scale);
 DECLARE_int32(irls_iterations);
+DECLARE_int32(refine_pose_rounds);
+DECLARE_int32(refine_pose_probe_stages);
 DECLARE_string(ceres_linear_solver);
 DECLARE_string(ceres_trust_region);
 DECLARE_string(ceres_preconditioner);
@@ -37,5 +40,7 @@ namespace facefit::app {
 // ShellFitOptions from the flags above; throws InputError naming the flag for a bad value or a
 // contradiction (ks_end > ks_start, stages < 1, ...).
 ShellFitOptions ShellFitOptionsFromFlags();
+// PoseRefineOptions from --refine_pose_rounds and --refine_pose_probe_stages.
+PoseRefineOptions PoseRefineOptionsFromFlags();
 
 }  // namespace facefit::app

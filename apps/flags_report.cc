@@ -3,6 +3,9 @@
 
 #include "facefit/util/errors.h"
 
+DEFINE_bool(report, false,
+            "align and fit: also write the run directory (--out_dir, else the folder of the "
+            "output) with its pictures and report/index.html. demo always writes it.");
 DEFINE_string(report_title, "facefit run", "Heading of the report page (any text).");
 DEFINE_string(report_colormap, "turbo",
               "Colour map of distance and error pictures. Options are: turbo|viridis|coolwarm.");

@@ -5,6 +5,7 @@
 
 #include "facefit/render/report.h"
 
+DECLARE_bool(report);
 DECLARE_string(report_title);
 DECLARE_string(report_colormap);
 DECLARE_double(report_distance_max);

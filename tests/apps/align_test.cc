@@ -89,6 +89,23 @@ TEST(AlignCommand, WritesTheTransformAndTheMovedTemplate) {
   EXPECT_LT((aligned.positions - expected).cwiseAbs().maxCoeff(), 1e-9 * pose.scale * 100.0);
 }
 
+TEST(AlignCommand, ReportWritesTheRunDirectoryWithItsPage) {
+  const Files& f = TestFiles();
+  const std::string run = f.dir + "/align_run";
+  std::string out;
+  ASSERT_EQ(RunCommand(AlignCommand(f) + " --out_transform=" + run + "_x.json --out_dir=" + run +
+                           " --report --report_image_width=120 --report_image_height=140",
+                       &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("report: "), std::string::npos) << out;
+  for (const char* name : {"align.json", "aligned.obj", "template.obj", "flags.txt",
+                           "report/index.html", "report/align_rms.svg"}) {
+    EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::path(run) / name))
+        << name << "\n" << out;
+  }
+}
+
 TEST(AlignCommand, PaperFlagfileRunsThePaperConfiguration) {
   const Files& f = TestFiles();
   const std::string flagfile =

@@ -308,6 +308,21 @@ TEST_F(AlignFitBadInput, OutOfRangeFlagsAreRefused) {
   EXPECT_FALSE(fs::exists(Path("f.ply")));
 }
 
+TEST_F(AlignFitBadInput, AlignRefusesOutOfRangeAndContradictoryFlags) {
+  REQUIRE_COMMAND("align");
+  const std::string align = "align --template=" + template_ + " --scan=" + scan_ +
+                            " --out_transform=" + Path("align.json");
+  ExpectRefused(RunFacefit(align + " --scale_bounds=2,0.5"), "--scale_bounds");
+  ExpectRefused(RunFacefit(align + " --max_iterations=0"), "--max_iterations");
+  ExpectRefused(RunFacefit(align + " --trim_fraction=1.5"), "--trim_fraction");
+  ExpectRefused(RunFacefit(align + " --sample=-1"), "--sample");
+  ExpectRefused(RunFacefit(align + " --init=magic"), "--init");
+  ExpectRefused(RunFacefit(align + " --init_max_rotation_deg=200"), "--init_max_rotation_deg");
+  ExpectRefused(RunFacefit(align + " --reject_normal_angle_deg=0"), "--reject_normal_angle_deg");
+  ExpectRefused(RunFacefit(align + " --tolerance=-1"), "--tolerance");
+  EXPECT_FALSE(fs::exists(Path("align.json")));
+}
+
 TEST_F(AlignFitBadInput, UnwritableOutputsAreRefused) {
   REQUIRE_COMMAND("fit");
   const std::string out = PathUnderARegularFile(dir_);
@@ -362,6 +377,30 @@ TEST(BadInput, ReportRefusesMeshesThatAreNotTheTemplates) {
   ExpectRefused(RunFacefit("report --run_dir=" + dir), "landmarks");
 }
 
+TEST(BadInput, ReportRefusesAMissingRunDirectoryAndOutOfRangeFlags) {
+  const std::string dir = testing::MakeTempDir("bad_input_report");
+  ExpectRefused(RunFacefit("report --run_dir=" + PathUnderARegularFile(dir)), "--run_dir");
+  WriteTestMesh(dir, "template.obj", CurvedPatch(12, 100.0));
+  ExpectRefused(RunFacefit("report --run_dir=" + dir + " --report_image_width=5"), "width");
+  ExpectRefused(RunFacefit("report --run_dir=" + dir + " --report_supersample=0"), "supersample");
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "report" / "index.html"));
+}
+
+// --- demo ----------------------------------------------------------------------------------
+
+TEST(BadInput, DemoRefusesBadFlagsAndAnUnwritableOutputDirectory) {
+  REQUIRE_COMMAND("demo");
+  const std::string dir = testing::MakeTempDir("bad_input_demo");
+  const std::string demo = "demo --demo_real=off --out_dir=";
+  ExpectRefused(RunFacefit(demo + dir + "/o --demo_real=maybe"), "--demo_real");
+  ExpectRefused(RunFacefit(demo + dir + "/o --report_image_width=5"), "width");
+  ExpectRefused(RunFacefit(demo + dir + "/o --demo_template_vertices=10"), "target_vertices");
+  ExpectRefused(RunFacefit(demo + dir + "/o --demo_synthetic=false"), "--demo_synthetic");
+  // The smallest template: the folder is only refused when the first output is written.
+  ExpectRefused(RunFacefit(demo + PathUnderARegularFile(dir) + " --demo_template_vertices=500"), "a_file");
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "o" / "index.html"));
+}
+
 // --- Killed mid-write ------------------------------------------------------------------------
 
 // Reads a finished output completely; a partial file fails its reader.
@@ -372,7 +411,8 @@ void ExpectCompleteOutput(const fs::path& path) {
       ReadMesh(path.string());
     } else if (extension == ".json") {
       std::ifstream in(path);
-      (void)nlohmann::json::parse(in);
+      const nlohmann::json parsed = nlohmann::json::parse(in);
+      EXPECT_FALSE(parsed.is_discarded());
     } else if (extension == ".png" || extension == ".ppm") {
       ReadImage(path.string());
     }

@@ -97,7 +97,7 @@ TEST(Demo, RunsOnTheRealScanWhenTheDataIsThere) {
   FACEFIT_REQUIRE_SHARED_DATA();
   const std::string dir = testing::MakeTempDir("demo-real");
   std::string out;
-  ASSERT_EQ(RunCommand(FacefitBinary() + " demo --out_dir=" + dir + " --demo_synthetic=false --demo_real=on --demo_data_dir=" +
+  ASSERT_EQ(RunCommand(FacefitBinary() + " demo --out_dir=" + dir + " --demo_synthetic=false --demo_real=on --data_dir=" +
                            testing::SharedDataDir() + " --report_supersample=1",
                        &out),
             0)
@@ -110,8 +110,8 @@ TEST(Demo, RunsOnTheRealScanWhenTheDataIsThere) {
 TEST(Demo, BadFlagsAreExit2) {
   std::string out;
   EXPECT_EQ(RunCommand(FacefitBinary() + " demo --demo_real=maybe", &out), 2) << out;
-  EXPECT_EQ(RunCommand(FacefitBinary() + " demo --demo_real=on --demo_data_dir=/nonexistent", &out), 2) << out;
-  EXPECT_NE(out.find("--demo_data_dir"), std::string::npos) << out;
+  EXPECT_EQ(RunCommand(FacefitBinary() + " demo --demo_real=on --data_dir=/nonexistent", &out), 2) << out;
+  EXPECT_NE(out.find("--data_dir"), std::string::npos) << out;
   EXPECT_EQ(RunCommand(FacefitBinary() + " demo --demo_synthetic=false --demo_real=off", &out), 2) << out;
 }
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
 
 #include "facefit/io/read_mesh.h"
 #include "facefit/io/transform_json.h"
@@ -172,6 +173,54 @@ TEST(FitCli, LandsNearTheTruthOnAScannedIctExpression) {
     if (flag == 1) aligned_sum += (aligned.row(i) - truth.positions.row(i)).norm();
   }
   EXPECT_LT(mean_error, aligned_sum / count);
+}
+
+// --report: the run directory beside the output holds the run's files and a page whose links all
+// resolve; the flags the user set are recorded so the run can be redone.
+TEST(FitCli, ReportWritesTheRunDirectoryAndAPageWhoseLinksExist) {
+  const PatchCase c = WritePatchCase();
+  const std::string run = c.dir + "/run";
+  fs::create_directories(run);
+  std::string out;
+  ASSERT_EQ(RunCommand(FacefitBinary() + " fit --template=" + c.template_path + " --scan=" +
+                           c.scan_path + " --transform=" + c.transform_path + " --out_mesh=" + run +
+                           "/out.ply --stages=2 --report --report_image_width=120 "
+                           "--report_image_height=140",
+                       &out),
+            0)
+      << out;
+  for (const char* name : {"align.json", "fit.json", "fitted.obj", "template.obj", "flags.txt"}) {
+    EXPECT_TRUE(fs::is_regular_file(fs::path(run) / name)) << name;
+  }
+  std::ifstream flags_file(run + "/flags.txt");
+  const std::string flags((std::istreambuf_iterator<char>(flags_file)),
+                          std::istreambuf_iterator<char>());
+  EXPECT_NE(flags.find("--stages=2"), std::string::npos) << flags;
+  const fs::path page = fs::path(run) / "report" / "index.html";
+  ASSERT_TRUE(fs::is_regular_file(page)) << out;
+  std::ifstream page_file(page);
+  const std::string html((std::istreambuf_iterator<char>(page_file)),
+                         std::istreambuf_iterator<char>());
+  const std::regex link("(?:src|href)=\"([^\"#][^\"]*)\"");
+  int links = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), link); it != std::sregex_iterator();
+       ++it, ++links) {
+    EXPECT_TRUE(fs::is_regular_file(page.parent_path() / (*it)[1].str())) << (*it)[1];
+  }
+  EXPECT_GT(links, 10);
+}
+
+// The run directory's files never replace an input: a template named like the run's own copy.
+TEST(FitCli, ReportRefusesARunDirectoryHoldingAnInputsName) {
+  const PatchCase c = WritePatchCase();
+  std::string out;
+  EXPECT_EQ(RunCommand(FacefitBinary() + " fit --template=" + c.template_path + " --scan=" +
+                           c.scan_path + " --transform=" + c.transform_path + " --out_mesh=" +
+                           c.dir + "/out.ply --report",
+                       &out),
+            2)
+      << out;
+  EXPECT_NE(out.find("template.obj"), std::string::npos) << out;
 }
 
 }  // namespace

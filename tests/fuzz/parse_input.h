@@ -125,10 +125,11 @@ inline void ParseIndexListInput(const std::string& bytes) {
 
 inline void ParseImageInput(const std::string& bytes) {
   const std::string path = WriteInput(bytes, "input.img");
-  // Decoding an image near ReadImage's size limit takes seconds under the sanitizers, and a few
-  // bytes of TGA or PNM can claim that size: such inputs are left out (the limit itself, and
-  // everything beyond it, is still run).
-  constexpr long long kMaxDecodedPixels = 1 << 22;
+  // Decoding a megapixel image takes about a second under the sanitizers, and a few hundred bytes
+  // of JPEG, TGA or PNM can claim one: left to itself the fuzzer drifts to such inputs and runs
+  // at 35 inputs a second. So only images of up to 256 x 256 pixels are decoded (the same decoder
+  // loops); the header check at ReadImage's size limit, and everything beyond it, is still run.
+  constexpr long long kMaxDecodedPixels = 1 << 16;
   int width = 0, height = 0, channels = 0;
   if (ReadImageInfo(path, &width, &height, &channels)) {
     const long long pixels = static_cast<long long>(width) * height;

@@ -6,7 +6,9 @@
 #        tests/fuzz/run_fuzzers.sh BUILD_DIR seconds S   (each target for S seconds)
 # Env:   JOBS (build parallelism, default 2), FUZZERS (space-separated subset of the targets),
 #        FUZZ_TIMEOUT (seconds one input may take before it counts as a hang, default 60: generous
-#        because a niced fuzzer on a busy machine can stall for seconds without any fault).
+#        because a niced fuzzer on a busy machine can stall for seconds without any fault),
+#        FUZZ_MAX_SECONDS (runs mode: also stop each target after this many seconds; a target
+#        stopped short of N executions is reported as "short of N", with the count it reached).
 # Corpora grow in BUILD_DIR/fuzz/corpus/<target>; crashing inputs land in
 # BUILD_DIR/fuzz/artifacts/<target>/ (copy them to tests/fuzz/regressions/<target>/ once fixed).
 # Exits 1 when any target crashed, leaked, timed out or ran out of memory.
@@ -24,6 +26,7 @@ jobs=${JOBS:-2}
 all_fuzzers="ply obj frgc_abs frgc_abs_gz vrml bnd landmark_csv index_list image transform_json"
 fuzzers=${FUZZERS:-$all_fuzzers}
 timeout=${FUZZ_TIMEOUT:-60}
+max_seconds=${FUZZ_MAX_SECONDS:-}
 
 # Optimised but with assertions on (Eigen's bounds checks and CHECKs stay active).
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
@@ -35,6 +38,7 @@ rm -rf "$work/seeds"
 "$build_dir/tests/fuzz/make_fuzz_seeds" "$work/seeds" > /dev/null
 
 if [[ $mode == runs ]]; then limit=(-runs="$amount"); else limit=(-max_total_time="$amount"); fi
+[[ $mode == runs && -n $max_seconds ]] && limit+=(-max_total_time="$max_seconds")
 failed=()
 printf '%-16s %12s %10s %10s  %s\n' target executions seconds exec/s result
 for name in $fuzzers; do
@@ -57,6 +61,7 @@ for name in $fuzzers; do
   seconds=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.1f", b - a }')
   rate=$(awk -v n="$executions" -v s="$seconds" 'BEGIN { printf "%d", n / (s + 0.001) }')
   result=ok
+  if [[ $mode == runs && $executions -lt $amount ]]; then result="ok, short of $amount (time cap)"; fi
   if [[ $status -ne 0 ]]; then
     result="FAILED (exit $status; see $log and $artifacts/)"
     failed+=("$name")

@@ -10,6 +10,7 @@
 #include <set>
 #include <string>
 #include <typeinfo>
+#include <utility>
 
 #include "fuzz/parse_input.h"
 
@@ -68,6 +69,30 @@ TEST(FuzzRegression, EveryFolderNamesAParser) {
         << entry.path().filename() << " is not a parser of fuzz::Parsers()";
   }
   EXPECT_GT(folders, 0);
+}
+
+// Inputs that Debian 12's stb mishandles (out-of-bounds write, signed overflow, a gigabyte
+// allocation, a 0-pixel image) are refused by ReadImage before stb decodes them. The replay above
+// cannot see the first three outside the fuzz build (the prebuilt libstb is not instrumented),
+// so the refusal itself is checked here.
+TEST(FuzzRegression, ImagesStbMishandlesAreRefusedFirst) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"jpeg_dht_over_256_codes.jpg", "Huffman tables of at most 256 codes"},
+      {"ppm_width_60000160000.ppm", "PNM header numbers"},
+      {"png_idat_claims_1616904192_bytes.png", "PNG chunks within the file"},
+      {"ppm_nul_bytes_for_width.ppm", "at least 1 x 1 pixels"},
+  };
+  for (const auto& [name, message] : cases) {
+    const fs::path path = RegressionsDir() / "image" / name;
+    ASSERT_TRUE(fs::is_regular_file(path)) << path;
+    try {
+      ReadImage(path.string());
+      ADD_FAILURE() << name << " was decoded";
+    } catch (const InputError& error) {
+      EXPECT_NE(std::string(error.what()).find(message), std::string::npos)
+          << name << ": " << error.what();
+    }
+  }
 }
 
 }  // namespace

@@ -126,6 +126,18 @@ FitResult FitSession::Fit(const Mesh& scan, const Points* initial_positions) {
   return result;
 }
 
+Pairs FitSession::FindPairs(const SurfaceIndex& scan_index, const Points& displacements) const {
+  PairOptions pair_options;
+  pair_options.max_normal_angle_deg = options_.max_normal_angle_deg;
+  pair_options.reject_scan_boundary = options_.reject_scan_boundary;
+  pair_options.reject_template_boundary = options_.reject_template_boundary;
+  pair_options.max_distance = options_.max_distance * template_size_;
+  pair_options.max_distance_median_multiple = options_.max_distance_median_multiple;
+  const Points positions = aligned_.positions + displacements;
+  return facefit::FindPairs(positions, VertexNormals(positions, aligned_.triangles),
+                            template_boundary_, scan_index, pair_options);
+}
+
 FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positions) {
   const Stopwatch stopwatch;
   const int n = aligned_.num_vertices();
@@ -145,12 +157,6 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
     d = *start - rest;
   }
 
-  PairOptions pair_options;
-  pair_options.max_normal_angle_deg = options_.max_normal_angle_deg;
-  pair_options.reject_scan_boundary = options_.reject_scan_boundary;
-  pair_options.reject_template_boundary = options_.reject_template_boundary;
-  pair_options.max_distance = options_.max_distance * h;
-  pair_options.max_distance_median_multiple = options_.max_distance_median_multiple;
   const std::unique_ptr<ceres::LossFunction> loss =
       CreateLoss(options_.loss, options_.loss_scale * h, "fit loss");
 
@@ -166,9 +172,7 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
 
   auto find_pairs = [&](const Points& displacements) {
     const Stopwatch pair_stopwatch;
-    const Points positions = rest + displacements;
-    Pairs pairs = FindPairs(positions, VertexNormals(positions, aligned_.triangles),
-                            template_boundary_, scan, pair_options);
+    Pairs pairs = FindPairs(scan, displacements);
     result.pair_seconds += pair_stopwatch.Seconds();
     return pairs;
   };

@@ -173,8 +173,15 @@ class FitSession {
   // The same with a prebuilt closest-point index of the scan.
   FitResult Fit(const SurfaceIndex& scan_index, const Points* initial_positions = nullptr);
 
+  // The pairs Fit() finds at rest + displacements (#V by 3, scan frame): closest points with
+  // the options' rejection rules. Lets a caller solve Fit()'s first linear problem itself
+  // (facefit compare solves it with every backend).
+  Pairs FindPairs(const SurfaceIndex& scan_index, const Points& displacements) const;
+
   // The template in the scan's frame (the rest shape).
   const Mesh& aligned_template() const { return aligned_; }
+  // h: RMS distance of the aligned template's vertices from their centroid (scan units).
+  double template_size() const { return template_size_; }
   const std::shared_ptr<ShellSystem>& shell_system() const { return system_; }
   const ShellFitOptions& options() const { return options_; }
 

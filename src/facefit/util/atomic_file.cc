@@ -64,6 +64,14 @@ void CheckOutputIsNotInput(const std::string& output, const std::vector<std::str
   }
 }
 
+void CheckOutputFolderExists(const std::string& output) {
+  const fs::path folder = fs::path(output).parent_path();
+  std::error_code ec;
+  if (!folder.empty() && !fs::is_directory(folder, ec)) {
+    throw InputError(output + ": cannot write (folder '" + folder.string() + "' does not exist)");
+  }
+}
+
 void MakeDirectories(const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);

@@ -36,6 +36,10 @@ void WriteFileAtomically(const std::string& path, const std::string& contents,
 // overwritten). Compares canonical paths when the files exist, spelled paths otherwise.
 void CheckOutputIsNotInput(const std::string& output, const std::vector<std::string>& inputs);
 
+// Throws InputError when the folder `output` would be written into does not exist, so a command
+// refuses before its work rather than after it.
+void CheckOutputFolderExists(const std::string& output);
+
 // Creates `dir` and its parents; throws InputError when that fails.
 void MakeDirectories(const std::string& dir);
 

@@ -1,0 +1,58 @@
+// See run_report.h.
+#include "apps/run_report.h"
+
+#include <gflags/gflags.h>
+
+#include <filesystem>
+
+#include "facefit/io/read_mesh.h"
+#include "facefit/pipeline/figures.h"
+#include "facefit/util/atomic_file.h"
+
+namespace facefit::app {
+
+std::vector<std::pair<std::string, std::string>> SetFlags() {
+  std::vector<gflags::CommandLineFlagInfo> all;
+  gflags::GetAllFlags(&all);
+  std::vector<std::pair<std::string, std::string>> set;
+  for (const gflags::CommandLineFlagInfo& flag : all) {
+    if (!flag.is_default && flag.name != "flagfile") set.emplace_back(flag.name, flag.current_value);
+  }
+  return set;
+}
+
+RunSummary WriteRunWithReport(const std::string& run_dir, const Mesh& template_mesh,
+                              const Mesh& scan, const AlignResult& align, const FitResult* fit,
+                              const std::vector<std::pair<std::string, std::string>>& flags,
+                              const ReportOptions& options) {
+  MakeDirectories(run_dir);
+  WriteMesh((std::filesystem::path(run_dir) / "template.obj").string(), template_mesh);
+  WriteAlignRun(run_dir, template_mesh, align);
+  if (fit != nullptr) WriteFitRun(run_dir, *fit);
+  WriteRunFlags(run_dir, flags);
+  std::vector<Figure> figures = MakeAlignFigures(run_dir, template_mesh, scan, align,
+                                                 options.template_frame, options.pictures);
+  if (fit != nullptr) {
+    const ViewFrame scan_frame = options.template_frame.Rotated(align.scan_from_template.rotation);
+    for (Figure& figure : MakeFitFigures(run_dir, *fit, scan_frame, options.pictures)) {
+      figures.push_back(figure);
+    }
+  }
+  WriteFigures(run_dir, figures);
+  return WriteRunReport(run_dir, options);
+}
+
+std::string ReportRunDir(const std::string& out_dir, const std::string& output) {
+  if (!out_dir.empty()) return out_dir;
+  const std::filesystem::path parent = std::filesystem::path(output).parent_path();
+  return parent.empty() ? "." : parent.string();
+}
+
+void CheckRunDirOutputs(const std::string& run_dir, const std::vector<std::string>& inputs) {
+  for (const char* name : {"template.obj", "aligned.obj", "fitted.obj", "align.json", "fit.json",
+                           "flags.txt", "figures.json"}) {
+    CheckOutputIsNotInput((std::filesystem::path(run_dir) / name).string(), inputs);
+  }
+}
+
+}  // namespace facefit::app
