@@ -39,6 +39,8 @@
 #include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/pipeline/align.h"
+#include "facefit/pipeline/fit.h"
+#include "facefit/pipeline/pose_refine.h"
 #include "facefit/synth/face_model.h"
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/errors.h"
@@ -51,7 +53,7 @@ DEFINE_string(bench_align_sets, "synth_mean,synth_identity,ict,simpop",
 DEFINE_string(bench_align_configs, "all",
               "Comma-separated configurations to score, or 'all'. Options are: default|ceres|"
               "point_to_point|loss_none|loss_cauchy|loss_soft_l1|loss_arctan|loss_tukey|"
-              "no_symmetric|centroid_start|paper|plain_icp.");
+              "no_symmetric|centroid_start|refine_by_fit|paper|plain_icp.");
 DEFINE_string(bench_align_data_dir, "",
               "Shared data folder (ict-face/, meshmonk/); empty: $FACEFIT_DATA_DIR, else "
               "../shared/data from the working directory.");
@@ -90,7 +92,23 @@ struct Config {
   std::string name;
   std::string description;
   SicpOptions options;
+  // Rounds of pipeline/pose_refine.h after SICP (probe fits with the default fit options).
+  int refine_rounds = 0;
 };
+
+// Align, then (refine_rounds > 0) re-estimate the pose from probe fits; times include both.
+AlignResult AlignWith(const Config& config, const Mesh& template_mesh, const Mesh& scan) {
+  AlignResult result = Align(template_mesh, scan, config.options);
+  if (config.refine_rounds > 0) {
+    PoseRefineOptions refine;
+    refine.rounds = config.refine_rounds;
+    const PoseRefineResult refined = RefinePoseByFit(
+        template_mesh, SurfaceIndex(scan), result.scan_from_template, ShellFitOptions(), refine);
+    result.scan_from_template = refined.scan_from_template;
+    result.seconds += refined.seconds;
+  }
+  return result;
+}
 
 // The paper's SICP as written (configs/paper.flags), except 2000 sampled vertices instead of
 // all, which keeps 100 iterations affordable here and does not change where eq. 3 leads.
@@ -131,6 +149,8 @@ std::vector<Config> AllConfigs() {
   options = defaults;
   options.init = SicpInit::kCentroid;
   configs.push_back({"centroid_start", "default refinement from eq. 3's start", options});
+  configs.push_back({"refine_by_fit", "default, then 2 rounds of probe fit + similarity (pose_refine.h)",
+                     defaults, 2});
   configs.push_back({"paper", "eq. 3 start, plain point-to-point SICP, no rejection", PaperOptions()});
   options = PaperOptions();
   options.estimate_scale = false;
@@ -301,7 +321,8 @@ std::string Fixed(double value, int digits) {
 
 // MeshMonk's real demoFace with Template.obj. DemoFaceLandmarks.csv does not lie on
 // demoFace.obj (its points are ~47 mm from the surface: another frame), so the landmark error is
-// measured up to a rigid motion: the aligned template's 10 landmarks against the demo's after
+// measured up to a rigid motion: the aligned template's landmarks (the files hold 5 rows each,
+// though the data README announces 10) against the demo's after
 // the best rotation and translation between the two sets. That keeps the scale error and the
 // shape of the correspondence, and drops whatever rigid motion separates the two frames. The
 // alignment is also repeated on the demo face moved by 4 random similarities: a robust aligner
@@ -336,21 +357,21 @@ void DemoFace(const std::string& data_dir, const std::vector<Config>& configs) {
   const Eigen::Vector3d centroid = tmpl.positions.colwise().mean().transpose();
   const double width = Width(tmpl);
   std::cout << "\nMeshMonk demoFace.obj (real scan, " << demo.num_vertices()
-            << " vertices, mm) with Template.obj: mean error of the 10 landmarks up to a rigid "
-               "motion (mm; the best similarity of the landmark sets themselves leaves "
+            << " vertices, mm) with Template.obj: mean error of the " << template_landmarks.rows()
+            << " landmarks up to a rigid motion (mm; the best similarity of the landmark sets themselves leaves "
             << Fixed(oracle_error, 2)
             << " mm), and the worst change of the result when the scan is moved by 4 random "
                "similarities (30 deg, scale 1e-3..1e3):\n\n"
             << "| config | landmarks (mm) | scale | inliers | moved: rotation (deg) | moved: scale "
                "(%) | moved: centroid (% width) | time (s) |\n|---|---|---|---|---|---|---|---|\n";
   for (const Config& config : configs) {
-    const AlignResult given = Align(tmpl, demo, config.options);
+    const AlignResult given = AlignWith(config, tmpl, demo);
     double rotation = 0.0, scale = 0.0, translation = 0.0;
     std::vector<double> seconds = {given.seconds};
     for (const Sim3& move : moves) {
       Mesh scan = demo;
       scan.positions = move.Apply(demo.positions);
-      const AlignResult result = Align(tmpl, scan, config.options);
+      const AlignResult result = AlignWith(config, tmpl, scan);
       const Sim3 demo_from_template = move.Inverse() * result.scan_from_template;
       rotation = std::max(rotation, RotationAngleDeg(demo_from_template.rotation,
                                                      given.scan_from_template.rotation));
@@ -410,7 +431,7 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     scan_vertices.push_back(c.scan.num_vertices());
     for (size_t k = 0; k < configs.size(); ++k) {
       const std::clock_t cpu_begin = std::clock();
-      Outcome outcome = Score(c, Align(*c.template_mesh, c.scan, configs[k].options));
+      Outcome outcome = Score(c, AlignWith(configs[k], *c.template_mesh, c.scan));
       outcome.cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
       outcomes[k].push_back(outcome);
       VLOG(1) << c.name << " " << configs[k].name << ": rotation " << outcome.rotation_deg

@@ -52,6 +52,14 @@ DEFINE_double(grazing_angle_deg, 75.0,
 DEFINE_double(noise_sigma, 0.2, "Standard deviation of the depth noise along the ray (mm), in [0, 100].");
 DEFINE_int32(hole_count, 3, "Number of random holes on the face, in [0, 1000].");
 DEFINE_double(hole_radius, 5.0, "Radius of each hole (mm on the face), in [0, 1000].");
+DEFINE_double(spike_fraction, 0.0,
+              "Fraction of measured pixels that are spikes (depth wrong by --spike_min_mm to "
+              "--spike_max_mm along the ray, either sign; labelled 'spike', 8), in [0, 0.2]. "
+              "0 = none.");
+DEFINE_double(spike_min_mm, 3.0, "Smallest spike displacement (mm), in (0, 1000].");
+DEFINE_double(spike_max_mm, 60.0, "Largest spike displacement (mm), in [--spike_min_mm, 1000].");
+DEFINE_int32(spike_cluster_pixels, 4,
+             "Spikes come in clusters of 1 to this many neighbouring pixels, in [1, 25].");
 // Distractors.
 DEFINE_bool(scalp, true, "Scalp, temples and back of the head joined to the face's outline.");
 DEFINE_bool(hair, true, "A hair cap over the scalp (noisier, with dropout).");
@@ -108,6 +116,10 @@ CaseOptions CaseOptionsFromFlags() {
   options.scanner.noise_sigma_mm = FLAGS_noise_sigma;
   options.scanner.hole_count = FLAGS_hole_count;
   options.scanner.hole_radius_mm = FLAGS_hole_radius;
+  options.scanner.spike_fraction = FLAGS_spike_fraction;
+  options.scanner.spike_min_mm = FLAGS_spike_min_mm;
+  options.scanner.spike_max_mm = FLAGS_spike_max_mm;
+  options.scanner.spike_cluster_pixels = FLAGS_spike_cluster_pixels;
   options.distractors.scalp = FLAGS_scalp;
   options.distractors.hair = FLAGS_hair;
   options.distractors.ears = FLAGS_ears;
@@ -379,7 +391,8 @@ FACEFIT_REGISTER_COMMAND(
     "--out_dir=D [--seed=S] [--format=ply|obj|abs|wrl] [--expression=NAME:W,...] [flags]",
     {"resolution", "expression", "mean_identity", "color", "eyes", "scanner_rows", "scanner_cols",
      "scanner_pixel_mm", "scanner_distance_mm", "grazing_angle_deg", "noise_sigma", "hole_count",
-     "hole_radius", "scalp", "hair", "ears", "neck", "shoulders", "background", "background_gap_mm",
+     "hole_radius", "spike_fraction", "spike_min_mm", "spike_max_mm", "spike_cluster_pixels",
+     "scalp", "hair", "ears", "neck", "shoulders", "background", "background_gap_mm",
      "hair_dropout", "max_rotation_deg", "max_translation_mm", "unit", "scale_ratio", "format",
      "preview", "out_dir", "seed"},
     RunSynthScan);
@@ -388,10 +401,11 @@ FACEFIT_REGISTER_COMMAND(
     "scan-mesh", "Scan any face mesh with the virtual scanner; write scan + ground truth",
     "--mesh=M.obj --out_dir=D [--seed=S] [--mesh_unit=auto] [--format=ply] [flags]",
     {"mesh", "mesh_unit", "mesh_frame", "color", "scanner_rows", "scanner_cols", "scanner_pixel_mm",
-     "scanner_distance_mm", "grazing_angle_deg", "noise_sigma", "hole_count", "hole_radius", "scalp",
-     "hair", "ears", "neck", "shoulders", "background", "background_gap_mm", "hair_dropout",
-     "max_rotation_deg", "max_translation_mm", "unit", "scale_ratio", "format", "preview", "out_dir",
-     "seed"},
+     "scanner_distance_mm", "grazing_angle_deg", "noise_sigma", "hole_count", "hole_radius",
+     "spike_fraction", "spike_min_mm", "spike_max_mm", "spike_cluster_pixels", "scalp", "hair",
+     "ears", "neck", "shoulders", "background", "background_gap_mm", "hair_dropout",
+     "max_rotation_deg", "max_translation_mm", "unit", "scale_ratio", "format", "preview",
+     "out_dir", "seed"},
     RunScanMesh);
 
 FACEFIT_REGISTER_COMMAND(
@@ -399,7 +413,8 @@ FACEFIT_REGISTER_COMMAND(
     "--out_dir=D --frames=N [--fps=25] --expression=NAME:W0:W1,... [--seed=S] [flags]",
     {"resolution", "expression", "mean_identity", "color", "eyes", "frames", "fps", "scanner_rows",
      "scanner_cols", "scanner_pixel_mm", "scanner_distance_mm", "grazing_angle_deg", "noise_sigma",
-     "hole_count", "hole_radius", "scalp", "hair", "ears", "neck", "shoulders", "background",
+     "hole_count", "hole_radius", "spike_fraction", "spike_min_mm", "spike_max_mm",
+     "spike_cluster_pixels", "scalp", "hair", "ears", "neck", "shoulders", "background",
      "background_gap_mm", "hair_dropout", "max_rotation_deg", "max_translation_mm", "unit",
      "scale_ratio", "format", "out_dir", "seed"},
     RunSynthSequence);

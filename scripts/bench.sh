@@ -13,13 +13,17 @@
 #   5. real data  `facefit bench-fit` on ../shared/data (MeshMonk, ICT-FaceKit, demoFace);
 #                 skipped with a message when the folder is absent.
 #   6. robust     every robust loss at several scales on scans with outliers (hair without
-#                 dropout, a background wall close behind the head, extra noise), mean vertex
-#                 error against ground truth; configs/robust.flags holds the choice.
-# About 9-10 minutes on the 2-core reference machine (shared). Needs python3 (standard library only) for
-# the tables and the power-law fits.
+#                 dropout, a background wall close behind the head, extra noise, range-scanner
+#                 spikes), mean vertex error against ground truth; configs/robust.flags holds the
+#                 choice.
+# 7-9 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
+# library only) for the tables and the power-law fits.
 #
 # Usage: scripts/bench.sh BUILD_DIR [REPORT.md]   (run from the checkout; default
 #        docs/benchmarks.md)
+#        BENCH_SECTIONS=robust scripts/bench.sh ...   runs only section 6 (~5 min) and replaces
+#        that section and its commands in an existing REPORT.md, for retuning configs/robust.flags
+#        without the whole suite.
 set -euo pipefail
 build=${1:-build}
 report=${2:-docs/benchmarks.md}
@@ -27,6 +31,15 @@ facefit="$build/facefit"
 [[ -x "$facefit" ]] || { echo "bench: $facefit not built" >&2; exit 1; }
 command -v python3 > /dev/null || { echo "bench: needs python3 for the tables" >&2; exit 1; }
 data_dir=../shared/data
+sections=${BENCH_SECTIONS:-all}
+[[ $sections == all || $sections == robust ]] || {
+  echo "bench: BENCH_SECTIONS must be all or robust, not '$sections'" >&2
+  exit 1
+}
+[[ $sections == all || -f $report ]] || {
+  echo "bench: BENCH_SECTIONS=robust updates an existing $report; it is missing" >&2
+  exit 1
+}
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/facefit_bench.XXXXXX")
 # Kept when a step fails, for a look at the outputs.
@@ -49,6 +62,13 @@ run() {
 }
 start_seconds=$SECONDS
 
+# The 2k-vertex template and case of section 2, also the clean case of section 6.
+make_case_2k() {
+  run template_2k synth-template --resolution=2000 --out_mesh="$work/t2000.obj"
+  run scan_2k synth-scan --seed=1 --resolution=2000 --out_dir="$work/case_2k"
+}
+
+if [[ $sections == all ]]; then
 # --- 1. stages: the default case --------------------------------------------------------------
 run template_8k synth-template --resolution=8000 --out_mesh="$work/t8000.obj"
 run scan_8k synth-scan --seed=1 --resolution=8000 --out_dir="$work/case_8k"
@@ -58,8 +78,7 @@ run accuracy bench-fit --bench_fit_sets=synth --bench_fit_cases=3 --bench_fit_po
   --bench_fit_solvers=closed_form --bench_fit_energies=paper,variational
 
 # --- 2. compare: every variant on one case ----------------------------------------------------
-run template_2k synth-template --resolution=2000 --out_mesh="$work/t2000.obj"
-run scan_2k synth-scan --seed=1 --resolution=2000 --out_dir="$work/case_2k"
+make_case_2k
 run compare compare --template="$work/t2000.obj" --scan="$work/case_2k/scan.ply" \
   --ground_truth="$work/case_2k/ground_truth.ply" --out_csv="$work/compare.csv"
 
@@ -95,6 +114,9 @@ if [[ -d "$data_dir/meshmonk" && -d "$data_dir/ict-face" ]]; then
 else
   echo "real data: skipped, $data_dir (meshmonk/, ict-face/) is absent" > "$work/real.out"
 fi
+else
+  make_case_2k
+fi
 
 # --- 6. robust losses on scans with outliers ---------------------------------------------------
 losses="huber cauchy tukey soft_l1 arctan"
@@ -104,11 +126,15 @@ for loss in $losses; do
   for scale in $scales; do variants+=",fit_${loss}@${scale}"; done
 done
 # name seed synth-scan flags: hair everywhere (no dropout), a wall 90-150 mm behind the nose tip
-# (just behind the face's outline, where the fit's distance test still sees it), extra noise.
+# (just behind the face's outline, where the fit's distance test still sees it), extra noise,
+# spikes (1.5 % and 2 % of the measured pixels, 3-60 mm along the ray, clusters of 1-4 pixels:
+# the ones of a few mm pass the fit's distance test and are what a loss has to handle).
 robust_cases=(
   "hair_wall90 21 --background --background_gap_mm=90 --hair_dropout=0"
   "hair_wall150_noise 22 --background --background_gap_mm=150 --hair_dropout=0 --noise_sigma=0.6"
   "hair_wall120 23 --background --background_gap_mm=120 --hair_dropout=0 --hole_count=8"
+  "spikes 24 --spike_fraction=0.015"
+  "hair_wall120_spikes 25 --background --background_gap_mm=120 --hair_dropout=0 --spike_fraction=0.02"
 )
 # The same study on the clean 2k case of section 2: a loss must not cost accuracy there.
 run robust_clean compare --template="$work/t2000.obj" --scan="$work/case_2k/scan.ply" \
@@ -126,6 +152,7 @@ done
 
 # --- the report --------------------------------------------------------------------------------
 WORK="$work" LOG="$log" REPORT="$report" BUILD="$build" SECONDS_TOTAL=$((SECONDS - start_seconds)) \
+  SECTIONS="$sections" \
   ROBUST_CASES="$(printf '%s\n' "${robust_cases[@]}")" python3 - <<'PY'
 import csv, json, math, os, platform, subprocess, datetime
 
@@ -181,100 +208,103 @@ def git_commit():
     except Exception:
         return "unknown"
 
-emit("# facefit benchmarks")
-emit()
-emit("Generated by `make bench` (scripts/bench.sh); do not edit by hand.")
-emit()
-emit("- date: %s" % datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"))
-emit("- machine: %s, %d cores, %s RAM, %s %s" % (cpu_model(), os.cpu_count(), memory_gb(),
-                                                platform.system(), platform.machine()))
-emit("- commit: %s (build dir `%s`; uncommitted changes are not recorded)" %
-     (git_commit(), os.environ["BUILD"]))
-emit("- total time of the suite: %d s wall" % int(os.environ["SECONDS_TOTAL"]))
-emit("- times are wall seconds on a machine shared with other jobs; treat differences under "
-     "~20% as noise")
-emit()
-
-# 1. stages
-m = load("fit_8k.json")
-emit("## 1. Time per stage and memory (default case)")
-emit()
-emit("Synthetic 8k-vertex template on a %d-point scan, default flags (5 stages x 5 iterations, "
-     "eq. 5, CHOLMOD): alignment %.3f s (%d SICP iterations), fit %.3f s (setup %.3f, pairs "
-     "%.3f, solve %.3f), peak memory %.0f MB." %
-     (m["scan_vertices"], m["alignment"]["seconds"], m["alignment"]["iterations"], m["seconds"],
-      m["setup_seconds"], m["pair_seconds"], m["solve_seconds"], m["peak_memory_mb"]))
-emit()
-table(["stage", "ks", "kb", "iterations", "seconds", "rms (mm)", "accepted %", "energy"],
-      [[s["stage"], "%.3g" % s["ks"], "%.3g" % s["kb"], s["iterations"], "%.3f" % s["seconds"],
-        "%.4f" % s["rms"], "%.1f" % (100 * s["accepted_fraction"]), "%.4g" % s["energy"]]
-       for s in m["stages"]])
-emit("Accuracy against ground truth (3 synthetic faces, errors in mm):")
-emit()
-emit("```")
-emit(text("accuracy.out"))
-emit("```")
-emit()
-
-# 2. compare
-emit("## 2. Solver variants side by side (`facefit compare`, 2k-vertex case)")
-emit()
-emit("linear_* rows solve the fit's first linear problem (same pairs) and are compared with "
-     "CHOLMOD; fit_* rows are whole fits compared with the closed-form fit. max_rel_diff = "
-     "max_i |d_i - dref_i| / max_i |dref_i| (d: displacements); errors in mm.")
-emit()
-with open(os.path.join(work, "compare.csv")) as f:
-    rows = list(csv.DictReader(f))
-def fmt(value, spec):
-    return spec % float(value) if value != "" else ""
-table(["variant", "solver", "linear solver", "energy", "loss", "seconds", "iterations",
-       "final energy", "max rel diff", "mean abs diff", "gt mean", "gt p95", "status"],
-      [[r["variant"], r["solver"], r["linear_solver"], r["energy"], r["loss"],
-        fmt(r["seconds"], "%.3f"), r["iterations"], fmt(r["final_energy"], "%.6g"),
-        fmt(r["max_rel_diff_vs_reference"], "%.2g"), fmt(r["mean_abs_diff_vs_reference"], "%.2g"),
-        fmt(r["gt_mean_error"], "%.4f"), fmt(r["gt_p95_error"], "%.4f"), r["status"]]
-       for r in rows])
-
-# 3 and 4: scaling
-def scaling(title, prefix, sizes, size_name, parts):
-    emit(title)
+sections_all = os.environ["SECTIONS"] == "all"
+if sections_all:
+    emit("# facefit benchmarks")
     emit()
-    rows, series = [], {p: [] for p, _ in parts}
-    for n in sizes:
-        m = load("%s_%d.json" % (prefix, n))
-        actual = m["scan_vertices"] if size_name == "scan points" else m["template_vertices"]
-        values = {}
-        values["align"] = m["alignment"].get("seconds", 0.0) if m["alignment"].get("source") == "sicp" else float("nan")
-        values["setup"] = m["setup_seconds"]
-        values["pairs"] = m["pair_seconds"]
-        values["solve"] = m["solve_seconds"]
-        values["fit"] = m["seconds"]
-        for p, _ in parts:
-            series[p].append((actual, values[p]))
-        rows.append([actual] + ["%.3f" % values[p] for p, _ in parts] +
-                    ["%.0f" % m["peak_memory_mb"], "%.4f" % m["rms"]])
-    table([size_name] + [label for _, label in parts] + ["peak MB", "rms (mm)"], rows)
-    emit("Fitted exponents b of t = a n^b (n = %s): %s." %
-         (size_name, ", ".join("%s %.2f" % (label, power_law([n for n, _ in series[p]],
-                                                              [t for _, t in series[p]]))
-                               for p, label in parts)))
+    emit("Generated by `make bench` (scripts/bench.sh); do not edit by hand.")
+    emit()
+    emit("- date: %s" % datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"))
+    emit("- machine: %s, %d cores, %s RAM, %s %s" % (cpu_model(), os.cpu_count(), memory_gb(),
+                                                    platform.system(), platform.machine()))
+    emit("- commit: %s (build dir `%s`; uncommitted changes are not recorded)" %
+         (git_commit(), os.environ["BUILD"]))
+    emit("- total time of the suite: %d s wall" % int(os.environ["SECONDS_TOTAL"]))
+    emit("- times are wall seconds on a machine shared with other jobs; treat differences under "
+         "~20% as noise")
     emit()
 
-scaling("## 3. Time against scan size (8k template, SICP + 2 stages x 2 iterations)",
-        "fit_scan", [10000, 30000, 100000, 300000, 1000000], "scan points",
-        [("align", "align s"), ("setup", "setup s (incl. index)"), ("pairs", "pairs s"),
-         ("solve", "solve s"), ("fit", "fit s")])
-scaling("## 4. Time against template size (67k-point scans, true pose, 2 stages x 2 iterations)",
-        "fit_template", [1000, 3000, 10000, 40000], "template vertices",
-        [("setup", "setup s"), ("pairs", "pairs s"), ("solve", "solve s"), ("fit", "fit s")])
+    # 1. stages
+    m = load("fit_8k.json")
+    emit("## 1. Time per stage and memory (default case)")
+    emit()
+    emit("Synthetic 8k-vertex template on a %d-point scan, default flags (5 stages x 5 iterations, "
+         "eq. 5, CHOLMOD): alignment %.3f s (%d SICP iterations), fit %.3f s (setup %.3f, pairs "
+         "%.3f, solve %.3f), peak memory %.0f MB." %
+         (m["scan_vertices"], m["alignment"]["seconds"], m["alignment"]["iterations"], m["seconds"],
+          m["setup_seconds"], m["pair_seconds"], m["solve_seconds"], m["peak_memory_mb"]))
+    emit()
+    table(["stage", "ks", "kb", "iterations", "seconds", "rms (mm)", "accepted %", "energy"],
+          [[s["stage"], "%.3g" % s["ks"], "%.3g" % s["kb"], s["iterations"], "%.3f" % s["seconds"],
+            "%.4f" % s["rms"], "%.1f" % (100 * s["accepted_fraction"]), "%.4g" % s["energy"]]
+           for s in m["stages"]])
+    emit("Accuracy against ground truth (3 synthetic faces, errors in mm):")
+    emit()
+    emit("```")
+    emit(text("accuracy.out"))
+    emit("```")
+    emit()
 
-# 5. real data
-emit("## 5. Real data (../shared/data)")
-emit()
-emit("```")
-emit(text("real.out"))
-emit("```")
-emit()
+    # 2. compare
+    emit("## 2. Solver variants side by side (`facefit compare`, 2k-vertex case)")
+    emit()
+    emit("linear_* rows solve the fit's first linear problem (same pairs) and are compared with "
+         "CHOLMOD; fit_* rows are whole fits compared with the closed-form fit. max_rel_diff = "
+         "max_i |d_i - dref_i| / max_i |dref_i| (d: displacements); errors in mm.")
+    emit()
+    with open(os.path.join(work, "compare.csv")) as f:
+        rows = list(csv.DictReader(f))
+    def fmt(value, spec):
+        return spec % float(value) if value != "" else ""
+    table(["variant", "solver", "linear solver", "energy", "loss", "seconds", "iterations",
+           "final energy", "max rel diff", "mean abs diff", "gt mean", "gt p95", "status"],
+          [[r["variant"], r["solver"], r["linear_solver"], r["energy"], r["loss"],
+            fmt(r["seconds"], "%.3f"), r["iterations"], fmt(r["final_energy"], "%.6g"),
+            fmt(r["max_rel_diff_vs_reference"], "%.2g"), fmt(r["mean_abs_diff_vs_reference"], "%.2g"),
+            fmt(r["gt_mean_error"], "%.4f"), fmt(r["gt_p95_error"], "%.4f"), r["status"]]
+           for r in rows])
+
+    # 3 and 4: scaling
+    def scaling(title, prefix, sizes, size_name, parts):
+        emit(title)
+        emit()
+        rows, series = [], {p: [] for p, _ in parts}
+        for n in sizes:
+            m = load("%s_%d.json" % (prefix, n))
+            actual = m["scan_vertices"] if size_name == "scan points" else m["template_vertices"]
+            values = {}
+            sicp = m["alignment"].get("source") == "sicp"
+            values["align"] = m["alignment"]["seconds"] if sicp else float("nan")
+            values["setup"] = m["setup_seconds"]
+            values["pairs"] = m["pair_seconds"]
+            values["solve"] = m["solve_seconds"]
+            values["fit"] = m["seconds"]
+            for p, _ in parts:
+                series[p].append((actual, values[p]))
+            rows.append([actual] + ["%.3f" % values[p] for p, _ in parts] +
+                        ["%.0f" % m["peak_memory_mb"], "%.4f" % m["rms"]])
+        table([size_name] + [label for _, label in parts] + ["peak MB", "rms (mm)"], rows)
+        emit("Fitted exponents b of t = a n^b (n = %s): %s." %
+             (size_name, ", ".join("%s %.2f" % (label, power_law([n for n, _ in series[p]],
+                                                                  [t for _, t in series[p]]))
+                                   for p, label in parts)))
+        emit()
+
+    scaling("## 3. Time against scan size (8k template, SICP + 2 stages x 2 iterations)",
+            "fit_scan", [10000, 30000, 100000, 300000, 1000000], "scan points",
+            [("align", "align s"), ("setup", "setup s (incl. index)"), ("pairs", "pairs s"),
+             ("solve", "solve s"), ("fit", "fit s")])
+    scaling("## 4. Time against template size (67k-point scans, true pose, 2 stages x 2 iterations)",
+            "fit_template", [1000, 3000, 10000, 40000], "template vertices",
+            [("setup", "setup s"), ("pairs", "pairs s"), ("solve", "solve s"), ("fit", "fit s")])
+
+    # 5. real data
+    emit("## 5. Real data (../shared/data)")
+    emit()
+    emit("```")
+    emit(text("real.out"))
+    emit("```")
+    emit()
 
 # 6. robust losses
 emit("## 6. Robust losses on scans with outliers")
@@ -284,7 +314,8 @@ emit("2k-vertex template, closed form with IRLS (3 reweighted solves per iterati
      "default schedule. Cases (synth-scan flags): " +
      "; ".join("`%s`: %s" % (line.split()[0], " ".join(line.split()[2:]))
                for line in os.environ["ROBUST_CASES"].splitlines() if line.strip()) +
-     "; `clean`: the scan of section 2 (hair with dropout, no wall). Scale: a fraction of the template size (RMS radius, ~67 mm here). Mean / p95 vertex "
+     "; `clean`: the scan of section 2 (hair with dropout, no wall). Scale: a fraction of "
+     "the template size (RMS radius, ~67 mm here). Mean / p95 vertex "
      "error against ground truth, mm.")
 emit()
 def read_errors(case):
@@ -315,12 +346,44 @@ if ranked:
          "loss; clean case %.3f against %.3f mm)." %
          (best, outlier_mean(best), outlier_mean(none), clean[best][0], clean[none][0]))
     emit()
+    spiked = [c for c in cases if "spikes" in c]
+    if spiked:
+        def spike_mean(v, k=0):
+            return mean([results[c][v][k] for c in spiked])
+        best = min(variants, key=spike_mean)
+        emit("Lowest mean error on the cases with spikes (%s): **%s** (%.3f / %.3f mm mean / "
+             "p95 against %.3f / %.3f mm without a loss)." %
+             (", ".join(spiked), best, spike_mean(best), spike_mean(best, 1), spike_mean(none),
+              spike_mean(none, 1)))
+        emit()
 
-emit("## Commands")
-emit()
-emit("```")
-emit(text("commands.txt"))
-emit("```")
+commands = text("commands.txt").splitlines()
+if sections_all:
+    emit("## Commands")
+    emit()
+    emit("```")
+    emit("\n".join(commands))
+    emit("```")
+else:
+    # Section 6 alone: it replaces section 6 of the existing report, and its commands replace
+    # the old report's section 6 commands (those naming a robust_ output); the rest is kept.
+    with open(report) as f:
+        old = f.read().split("\n")
+    begin = next(i for i, l in enumerate(old) if l.startswith("## 6. "))
+    end = next(i for i, l in enumerate(old) if l == "## Commands")
+    fence = [i for i, l in enumerate(old) if l == "```" and i > end]
+    kept = [l for l in old[fence[0] + 1:fence[1]] if "robust_" not in l]
+    merged = kept + [l for l in commands if l not in kept]
+    note = ("- section 6 regenerated alone (`BENCH_SECTIONS=robust`) on %s in %d s wall" %
+            (datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+             int(os.environ["SECONDS_TOTAL"])))
+    header = [l for l in old[:begin] if not l.startswith("- section 6 regenerated alone")]
+    last_item = max(i for i, l in enumerate(header) if l.startswith("- "))
+    header.insert(last_item + 1, note)
+    out = (header + out + ["## Commands", "", "```"] + merged + ["```"] +
+           old[fence[1] + 1:])
+    while out and out[-1] == "":
+        out.pop()
 
 with open(report + ".tmp", "w") as f:
     f.write("\n".join(out) + "\n")

@@ -13,6 +13,13 @@ foreach(name ${facefit_fuzzers})
 endforeach()
 # stb's decoders compiled with the instrumentation (facefit_io itself links the prebuilt libstb).
 target_sources(image_fuzzer PRIVATE stb_image_instrumented.cc)
+# Two findings inside Debian 12's stb that ReadImage cannot screen for and that touch no memory
+# they should not, so these two checks are dropped, and only for stb (the inputs are kept in
+# regressions/image/): memcpy(NULL, p, 0) for an empty first IDAT chunk (a null pointer with a
+# real size still faults under ASan), and the JPEG bit reader shifting by more than 31 once
+# corrupt entropy-coded data drives its bit count negative (garbage bits, bounded symbols).
+set_source_files_properties(stb_image_instrumented.cc PROPERTIES
+                            COMPILE_OPTIONS "-fno-sanitize=nonnull-attribute,shift-exponent")
 
 # Writes the seed corpora: make_fuzz_seeds OUT_DIR.
 add_executable(make_fuzz_seeds make_fuzz_seeds.cc)

@@ -71,13 +71,15 @@ TEST(FuzzRegression, EveryFolderNamesAParser) {
   EXPECT_GT(folders, 0);
 }
 
-// Inputs that Debian 12's stb mishandles (out-of-bounds write, signed overflow, a gigabyte
-// allocation, a 0-pixel image) are refused by ReadImage before stb decodes them. The replay above
-// cannot see the first three outside the fuzz build (the prebuilt libstb is not instrumented),
+// Inputs that Debian 12's stb mishandles (out-of-bounds write, uninitialised Huffman table, signed
+// overflow, a gigabyte allocation, a 0-pixel image) are refused by ReadImage before stb decodes them. The replay above
+// cannot see the first five outside the fuzz build (the prebuilt libstb is not instrumented),
 // so the refusal itself is checked here.
 TEST(FuzzRegression, ImagesStbMishandlesAreRefusedFirst) {
   const std::pair<const char*, const char*> cases[] = {
-      {"jpeg_dht_over_256_codes.jpg", "Huffman tables of at most 256 codes"},
+      {"jpeg_dht_over_256_codes.jpg", "a Huffman table of"},
+      {"jpeg_fill_byte_before_soi_dht_over_256_codes.jpg", "a Huffman table of"},
+      {"jpeg_scan_uses_undefined_ac_table.jpg", "undefined Huffman table"},
       {"ppm_width_60000160000.ppm", "PNM header numbers"},
       {"png_idat_claims_1616904192_bytes.png", "PNG chunks within the file"},
       {"ppm_nul_bytes_for_width.ppm", "at least 1 x 1 pixels"},

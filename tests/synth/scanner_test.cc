@@ -244,6 +244,78 @@ TEST(ScanScene, SameSeedSameScan) {
   EXPECT_NE(first.image.xyz, other.image.xyz);
 }
 
+TEST(ScanScene, SpikesHaveTheRequestedFractionAndDisplacementAndMoveNothingElse) {
+  ScannerOptions options = SmallScanner();
+  options.noise_sigma_mm = 0.3;
+  SceneSurface plane = TiltedPlane(Eigen::Vector3d::UnitZ());
+  plane.mesh.positions.col(2).array() -= 200.0;  // Behind the sphere.
+  SceneSurface sphere = SphereAt(150.0, Eigen::Vector3d(0, 0, -1000), 30, 60);
+  sphere.label = 1;
+  Random off_random(21);
+  const RangeScan off = ScanScene({plane, sphere}, options, &off_random);
+  options.spike_fraction = 0.05;
+  options.spike_min_mm = 4.0;
+  options.spike_max_mm = 40.0;
+  Random on_random(21);
+  const RangeScan on = ScanScene({plane, sphere}, options, &on_random);
+  const RangeCamera camera = options.Camera();
+
+  ASSERT_EQ(on.image.valid, off.image.valid);
+  int valid = 0, toward = 0, away = 0, clustered = 0;
+  int spikes_by_label[2] = {0, 0}, valid_by_label[2] = {0, 0};
+  for (int pixel = 0; pixel < on.image.num_pixels(); ++pixel) {
+    if (!on.image.valid[pixel]) {
+      EXPECT_FALSE(on.spikes[pixel]);
+      continue;
+    }
+    ++valid;
+    ++valid_by_label[on.labels[pixel]];
+    const Eigen::Vector3d p = on.image.xyz.row(pixel).transpose();
+    if (!on.spikes[pixel]) {
+      // Spikes are drawn after everything else: the other pixels keep their noisy depth.
+      ASSERT_EQ(on.image.xyz.row(pixel), off.image.xyz.row(pixel)) << pixel;
+      continue;
+    }
+    ++spikes_by_label[on.labels[pixel]];
+    const int r = pixel / camera.cols, c = pixel % camera.cols;
+    const Eigen::Vector3d ray = camera.RayDirection(r, c);
+    ASSERT_NEAR((p - p.dot(ray) * ray).norm(), 0.0, 1e-9 * p.norm());
+    // The exact depth displaced by d, without noise: min <= |d| <= max to rounding.
+    const double d = p.norm() - on.exact_depth[pixel];
+    EXPECT_GE(std::abs(d), options.spike_min_mm - 1e-9) << pixel;
+    EXPECT_LE(std::abs(d), options.spike_max_mm + 1e-9) << pixel;
+    (d < 0 ? toward : away) += 1;
+    const bool neighbour = (c + 1 < camera.cols && on.spikes[pixel + 1]) ||
+                           (r + 1 < camera.rows && on.spikes[pixel + camera.cols]);
+    clustered += neighbour;
+  }
+  // round(fraction * valid) exactly, by construction.
+  EXPECT_EQ(on.spike_pixels, static_cast<int>(std::lround(0.05 * valid)));
+  EXPECT_EQ(spikes_by_label[0] + spikes_by_label[1], on.spike_pixels);
+  // Cluster seeds are uniform over the valid pixels, so each surface gets about 5 % of its own:
+  // the sphere's ~3000 pixels get ~60 clusters of 2.5 pixels on average, a relative standard
+  // deviation of ~14 %; 40 % is about 3 of them.
+  for (int label = 0; label < 2; ++label) {
+    EXPECT_NEAR(static_cast<double>(spikes_by_label[label]) / valid_by_label[label], 0.05, 0.4 * 0.05)
+        << "label " << label << ", " << valid_by_label[label] << " pixels";
+  }
+  // Both signs, and clusters of more than one pixel (sizes 1-4 by default).
+  EXPECT_GT(toward, 0.3 * on.spike_pixels);
+  EXPECT_GT(away, 0.3 * on.spike_pixels);
+  EXPECT_GT(clustered, 0.2 * on.spike_pixels);
+
+  // Single-pixel spikes touch no other spike but by chance (5 % of neighbours).
+  options.spike_cluster_pixels = 1;
+  Random single_random(21);
+  const RangeScan single = ScanScene({plane, sphere}, options, &single_random);
+  int touching = 0;
+  for (int pixel = 0; pixel + 1 < single.image.num_pixels(); ++pixel) {
+    touching += single.spikes[pixel] && single.spikes[pixel + 1];
+  }
+  EXPECT_LT(touching, 0.15 * single.spike_pixels);
+  EXPECT_EQ(single.spike_pixels, on.spike_pixels);
+}
+
 TEST(ScanScene, PhotoCarriesSurfaceColours) {
   ScannerOptions options = SmallScanner();
   SceneSurface plane = TiltedPlane(Eigen::Vector3d::UnitZ());
@@ -266,6 +338,24 @@ TEST(ScannerOptions, CheckNamesTheField) {
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("noise_sigma_mm"), std::string::npos);
   }
+  const auto expect_refused = [](const ScannerOptions& bad, const std::string& field) {
+    try {
+      bad.Check();
+      ADD_FAILURE() << "expected InputError for " << field;
+    } catch (const InputError& error) {
+      EXPECT_NE(std::string(error.what()).find(field), std::string::npos) << error.what();
+    }
+  };
+  ScannerOptions spikes;
+  spikes.spike_fraction = 0.25;
+  expect_refused(spikes, "spike_fraction");
+  spikes = ScannerOptions();
+  spikes.spike_min_mm = 10.0;
+  spikes.spike_max_mm = 5.0;
+  expect_refused(spikes, "spike_max_mm");
+  spikes = ScannerOptions();
+  spikes.spike_cluster_pixels = 0;
+  expect_refused(spikes, "spike_cluster_pixels");
 }
 
 }  // namespace

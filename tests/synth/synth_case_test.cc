@@ -136,6 +136,55 @@ TEST(MakeScanCase, DistractorsCarryTheirLabels) {
   EXPECT_EQ(labels, std::set<int>({kLabelFace}));
 }
 
+TEST(MakeScanCase, SpikesAreLabelledOffTheSurfaceAndOnlyMoveTheirPoints) {
+  CaseOptions options = SmallCase();
+  options.scanner.rows = 240;
+  options.scanner.cols = 320;
+  options.scanner.pixel_size_mm = 1.4;
+  const ScanCase off = MakeSynthScanCase(Model(), SynthFaceOptions(), options, 5);
+  options.scanner.spike_fraction = 0.05;
+  const ScanCase on = MakeSynthScanCase(Model(), SynthFaceOptions(), options, 5);
+  // Without spikes nothing about them is drawn or recorded (case.json keeps its old bytes).
+  EXPECT_FALSE(off.parameters["scanner"].contains("spike_fraction"));
+  EXPECT_FALSE(off.parameters["counts"].contains("spike_pixels"));
+  EXPECT_EQ(std::count(off.scan_labels.begin(), off.scan_labels.end(), kLabelSpike), 0);
+
+  ASSERT_EQ(on.scan.num_vertices(), off.scan.num_vertices());
+  ASSERT_EQ(on.scan.pixels, off.scan.pixels);
+  int face = 0, face_spikes = 0, spikes = 0;
+  for (int v = 0; v < on.scan.num_vertices(); ++v) {
+    const Eigen::Vector3d p = on.scan.positions.row(v).transpose();
+    const Eigen::Vector3d exact = off.scan.positions.row(v).transpose();  // No noise: exact.
+    face += off.scan_labels[v] == kLabelFace;
+    if (on.scan_labels[v] != kLabelSpike) {
+      EXPECT_EQ(on.scan_labels[v], off.scan_labels[v]);
+      ASSERT_EQ(p, exact) << v;
+      continue;
+    }
+    ++spikes;
+    face_spikes += off.scan_labels[v] == kLabelFace;
+    // Along the pixel's ray (scan frame = camera frame in mm here), at least spike_min_mm off
+    // the true first hit.
+    EXPECT_NEAR((p - p.dot(exact.normalized()) * exact.normalized()).norm(), 0.0, 1e-9 * p.norm());
+    EXPECT_GE(std::abs(p.norm() - exact.norm()), options.scanner.spike_min_mm - 1e-9) << v;
+  }
+  EXPECT_EQ(on.parameters["counts"]["spike_pixels"].get<int>(), spikes);
+  // ~10000 face pixels, ~200 clusters of 2.5 pixels on average: a relative standard deviation
+  // of ~8 %; 25 % is about 3 of them.
+  ASSERT_GT(face, 5000);
+  EXPECT_NEAR(static_cast<double>(face_spikes) / face, 0.05, 0.25 * 0.05) << face << " face pixels";
+  // The face points left are still on the true surface, and a spike is not a measured vertex.
+  ExpectFacePointsOnTruth(on);
+  int visible_off = 0, visible_on = 0;
+  for (int i = 0; i < Model().num_vertices(); ++i) {
+    EXPECT_LE(on.ground_truth_visible[i], off.ground_truth_visible[i]) << i;
+    visible_off += off.ground_truth_visible[i];
+    visible_on += on.ground_truth_visible[i];
+  }
+  EXPECT_LT(visible_on, visible_off);
+  EXPECT_EQ(SceneLabelName(kLabelSpike), "spike");
+}
+
 TEST(MakeScanCase, FrontalFaceIsMostlyMeasuredAndVisibleVerticesAreOnTheScan) {
   CaseOptions options = SmallCase();
   options.scanner.rows = 240;

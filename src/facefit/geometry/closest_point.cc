@@ -330,8 +330,16 @@ SurfaceIndex::SurfaceIndex(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   impl.vertex_normals =
       mesh.has_normals() ? mesh.normals : VertexNormals(mesh.positions, mesh.triangles);
   impl.face_normals = FaceNormals(mesh.positions, mesh.triangles);
-  impl.boundary_vertices = BoundaryVertexFlags(mesh.triangles, mesh.num_vertices());
+  // One edge sort serves both boundary tables.
   impl.boundary_edges = (EdgeFaceCounts(mesh.triangles).array() == 1).matrix();
+  impl.boundary_vertices.assign(mesh.num_vertices(), false);
+  for (int f = 0; f < mesh.num_triangles(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      if (!impl.boundary_edges(f, k)) continue;
+      impl.boundary_vertices[mesh.triangles(f, (k + 1) % 3)] = true;
+      impl.boundary_vertices[mesh.triangles(f, (k + 2) % 3)] = true;
+    }
+  }
   impl.Build();
 }
 

@@ -13,19 +13,26 @@
 namespace facefit {
 namespace {
 
-// Debian 12's stb (git 2022-09-08) builds a JPEG Huffman table from a DHT segment without checking
-// that its 16 code counts sum to at most 256, and then writes past the table (stb_image 2.28 added
-// the check). So every DHT segment stb could reach is checked first: stb skips a segment by its
-// length, skips stray bytes between markers, and takes any 0xFF xx (xx not 0) inside entropy-coded
-// data as a marker; scanning every 0xFF outside skipped segments covers all three. Like stb, a
-// table is read even where it runs past its segment or the file (missing bytes read as 0).
-bool HasOversizedJpegHuffmanTable(const std::string& bytes) {
+// Debian 12's stb (git 2022-09-08) mishandles two kinds of corrupt JPEG: a DHT segment whose 16
+// code counts sum to more than 256 makes it write past its Huffman table (stb_image 2.28 added
+// the check), and a scan that uses a Huffman table no DHT defined makes it decode with the
+// uninitialised table, indexing arrays with garbage. So the segments are checked first, wherever
+// stb could reach them: stb skips a segment by its length, skips stray bytes between markers,
+// and takes any 0xFF xx (xx not 0) inside entropy-coded data as a marker; scanning every 0xFF
+// outside skipped segments covers all three. Like stb, a table is read even where it runs past
+// its segment or the file (missing bytes read as 0). Returns what is wrong, or "".
+std::string UnsafeJpegReason(const std::string& bytes) {
   const size_t size = bytes.size();
   const auto byte = [&](size_t i) -> size_t {
     return i < size ? static_cast<unsigned char>(bytes[i]) : 0;
   };
-  if (size < 2 || byte(0) != 0xFF || byte(1) != 0xD8) return false;
-  size_t pos = 2;
+  // stb takes fill bytes before the start-of-image marker too (FF FF D8 is a JPEG).
+  size_t pos = 0;
+  if (byte(pos++) != 0xFF) return "";
+  while (pos < size && byte(pos) == 0xFF) ++pos;
+  if (byte(pos++) != 0xD8) return "";
+  bool progressive = false;
+  bool defined[2][4] = {};  // [DC, AC][table id]
   while (pos < size) {
     if (byte(pos) != 0xFF) {
       ++pos;
@@ -37,17 +44,37 @@ bool HasOversizedJpegHuffmanTable(const std::string& bytes) {
     // Stuffed zero, TEM, restart, SOI and EOI carry no length.
     if (marker == 0x00 || marker == 0x01 || (marker >= 0xD0 && marker <= 0xD9)) continue;
     const size_t length = (byte(pos) << 8) | byte(pos + 1);
+    if (marker == 0xC2) progressive = true;
     if (marker == 0xC4) {
       for (size_t table = pos + 2; table < pos + length && table < size;) {
+        const size_t kind = byte(table) >> 4, id = byte(table) & 15;
+        if (kind > 1 || id > 3) break;  // stb refuses the file.
         size_t codes = 0;
         for (size_t i = 1; i <= 16; ++i) codes += byte(table + i);
-        if (codes > 256) return true;
+        if (codes > 256) return "a Huffman table of " + std::to_string(codes) + " codes";
+        defined[kind][id] = true;
         table += 17 + codes;
+      }
+    }
+    if (marker == 0xDA) {
+      // Components (id, DC table << 4 | AC table), then spectral start, end and approximation.
+      const size_t components = byte(pos + 2);
+      const size_t after = pos + 3 + 2 * components;
+      const size_t spectral_start = byte(after), approximation_high = byte(after + 2) >> 4;
+      // Baseline scans use both tables; a progressive scan the DC table for a first DC pass
+      // and the AC table for an AC pass.
+      const bool uses_dc = !progressive || (spectral_start == 0 && approximation_high == 0);
+      const bool uses_ac = !progressive || spectral_start > 0;
+      for (size_t k = 0; k < components; ++k) {
+        const size_t dc = byte(pos + 4 + 2 * k) >> 4, ac = byte(pos + 4 + 2 * k) & 15;
+        if ((uses_dc && dc <= 3 && !defined[0][dc]) || (uses_ac && ac <= 3 && !defined[1][ac])) {
+          return "a scan using an undefined Huffman table";
+        }
       }
     }
     pos += length < 2 ? 2 : length;
   }
-  return false;
+  return "";
 }
 
 // The same stb reads a binary PNM's width, height and maxval into an int without an overflow
@@ -99,8 +126,10 @@ std::string ReadImageBytes(const std::string& path) {
     ThrowExpected(path, "an image file of at most " + std::to_string(INT_MAX) + " bytes",
                   std::to_string(bytes.size()) + " bytes");
   }
-  if (HasOversizedJpegHuffmanTable(bytes)) {
-    ThrowExpected(path, "JPEG Huffman tables of at most 256 codes", "a larger table (corrupt JPEG)");
+  const std::string jpeg_problem = UnsafeJpegReason(bytes);
+  if (!jpeg_problem.empty()) {
+    ThrowExpected(path, "a JPEG whose Huffman tables are defined before use, of at most 256 codes",
+                  jpeg_problem + " (corrupt JPEG)");
   }
   if (HasPngChunkPastTheEnd(bytes)) {
     ThrowExpected(path, "PNG chunks within the file", "a chunk longer than the rest of the file");
@@ -110,6 +139,12 @@ std::string ReadImageBytes(const std::string& path) {
                   "a larger one (corrupt header)");
   }
   return bytes;
+}
+
+// stb's reason for a failed decode; it leaves the reason empty for some corrupt files.
+std::string StbReason() {
+  const char* reason = stbi_failure_reason();
+  return reason != nullptr && reason[0] != '\0' ? reason : "corrupt or unsupported data";
 }
 
 const stbi_uc* Data(const std::string& bytes) {
@@ -124,7 +159,7 @@ Image ReadImage(const std::string& path) {
   int width = 0, height = 0, channels = 0;
   // The header alone first, so a corrupt size is refused before stb allocates for it.
   if (stbi_info_from_memory(Data(bytes), size, &width, &height, &channels) == 0) {
-    throw InputError(path + ": cannot read image (" + std::string(stbi_failure_reason()) + ")");
+    throw InputError(path + ": cannot read image (" + StbReason() + ")");
   }
   // stb's PNM header reader takes a non-digit where the width belongs as a width of 0.
   if (width <= 0 || height <= 0) {
@@ -137,7 +172,7 @@ Image ReadImage(const std::string& path) {
   }
   std::uint8_t* data = stbi_load_from_memory(Data(bytes), size, &width, &height, &channels, 0);
   if (data == nullptr) {
-    throw InputError(path + ": cannot read image (" + std::string(stbi_failure_reason()) + ")");
+    throw InputError(path + ": cannot read image (" + StbReason() + ")");
   }
   Image image;
   image.width = width;

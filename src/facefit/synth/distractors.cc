@@ -183,6 +183,7 @@ std::string SceneLabelName(int label) {
     case kLabelShoulders: return "shoulders";
     case kLabelBackground: return "background";
     case kLabelEye: return "eye";
+    case kLabelSpike: return "spike";
     default: return "none";
   }
 }

@@ -28,8 +28,12 @@ enum SceneLabel : int {
   kLabelShoulders = 5,
   kLabelBackground = 6,
   kLabelEye = 7,
+  // Not a surface: a scan point the scanner got wrong (ScannerOptions::spike_fraction); only in
+  // ScanCase::scan_labels, which give it in place of the surface its pixel saw.
+  kLabelSpike = 8,
 };
-// "face", "scalp", "hair", "ear", "neck", "shoulders", "background", "eye"; "none" otherwise.
+// "face", "scalp", "hair", "ear", "neck", "shoulders", "background", "eye", "spike"; "none"
+// otherwise.
 std::string SceneLabelName(int label);
 
 struct DistractorOptions {

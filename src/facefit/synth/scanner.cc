@@ -35,6 +35,64 @@ void CheckRange(const std::string& field, double value, double low, double high,
   }
 }
 
+// Offsets of the pixels a spike cluster grows over, nearest first (ties in raster order), within
+// a radius of 3 pixels: 29 offsets, more than ScannerOptions::spike_cluster_pixels allows.
+const std::vector<Eigen::Vector2i>& ClusterOffsets() {
+  static const std::vector<Eigen::Vector2i> offsets = [] {
+    std::vector<Eigen::Vector2i> all;
+    for (int dr = -3; dr <= 3; ++dr) {
+      for (int dc = -3; dc <= 3; ++dc) {
+        if (dr * dr + dc * dc <= 9) all.emplace_back(dr, dc);
+      }
+    }
+    std::stable_sort(all.begin(), all.end(), [](const Eigen::Vector2i& a, const Eigen::Vector2i& b) {
+      return a.squaredNorm() < b.squaredNorm();
+    });
+    return all;
+  }();
+  return offsets;
+}
+
+// Turns round(spike_fraction * valid pixels) valid pixels into spikes (ScannerOptions): cluster
+// seeds uniform over the valid pixels, each cluster grown over its nearest valid, not yet spiked
+// neighbours. Draws nothing when spike_fraction is 0.
+void AddSpikes(const ScannerOptions& options, const RangeCamera& camera, const RayHits& hits,
+               Random* random, RangeScan* scan) {
+  const int num_pixels = hits.num_pixels();
+  scan->spikes.assign(num_pixels, 0);
+  if (options.spike_fraction <= 0.0) return;
+  std::vector<int> valid;
+  for (int pixel = 0; pixel < num_pixels; ++pixel) {
+    if (scan->image.valid[pixel]) valid.push_back(pixel);
+  }
+  const int target = static_cast<int>(std::lround(options.spike_fraction * valid.size()));
+  const double log_range = std::log(options.spike_max_mm / options.spike_min_mm);
+  // spike_fraction <= 0.2 keeps at least 80% of the seeds drawn free, so this ends quickly.
+  while (scan->spike_pixels < target) {
+    const int seed = valid[random->UniformInt(static_cast<int>(valid.size()))];
+    if (scan->spikes[seed]) continue;
+    const int size = 1 + random->UniformInt(options.spike_cluster_pixels);
+    const double magnitude = options.spike_min_mm * std::exp(log_range * random->Uniform());
+    const double sign = random->Uniform() < 0.5 ? -1.0 : 1.0;
+    const int sr = seed / camera.cols, sc = seed % camera.cols;
+    int grown = 0;
+    for (const Eigen::Vector2i& offset : ClusterOffsets()) {
+      if (grown == size || scan->spike_pixels == target) break;
+      const int r = sr + offset.x(), c = sc + offset.y();
+      if (r < 0 || c < 0 || r >= camera.rows || c >= camera.cols) continue;
+      const int pixel = r * camera.cols + c;
+      if (!scan->image.valid[pixel] || scan->spikes[pixel]) continue;
+      double t = hits.depth[pixel] + 0.5 * sign * magnitude;
+      // A spike toward the camera cannot pass it: a very near surface gets the far one instead.
+      if (t <= 0.0) t = hits.depth[pixel] + magnitude;
+      scan->image.xyz.row(pixel) = (t * camera.RayDirection(r, c)).transpose();
+      scan->spikes[pixel] = 1;
+      ++scan->spike_pixels;
+      ++grown;
+    }
+  }
+}
+
 }  // namespace
 
 Eigen::Vector3d RangeCamera::RayDirection(int row, int col) const {
@@ -138,6 +196,10 @@ void ScannerOptions::Check() const {
   CheckRange("noise_sigma_mm", noise_sigma_mm, 0.0, 100.0);
   CheckRange("hole_count", hole_count, 0, 1000);
   CheckRange("hole_radius_mm", hole_radius_mm, 0.0, 1000.0);
+  CheckRange("spike_fraction", spike_fraction, 0.0, 0.2);
+  CheckRange("spike_min_mm", spike_min_mm, 0.0, 1000.0, /*low_open=*/true);
+  CheckRange("spike_max_mm", spike_max_mm, spike_min_mm, 1000.0);
+  CheckRange("spike_cluster_pixels", spike_cluster_pixels, 1, 25);
 }
 
 RangeCamera ScannerOptions::Camera() const {
@@ -245,6 +307,7 @@ RangeScan ScanScene(const std::vector<SceneSurface>& scene, const ScannerOptions
     const Eigen::Vector3d ray = camera.RayDirection(pixel / camera.cols, pixel % camera.cols);
     scan.image.xyz.row(pixel) = (t * ray).transpose();
   }
+  AddSpikes(options, camera, hits, random, &scan);
   return scan;
 }
 

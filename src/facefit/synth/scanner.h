@@ -2,7 +2,8 @@
 // A virtual range scanner: a pinhole depth camera that ray-casts a scene of triangle meshes
 // exactly (first hits only), then degrades the result the way real structured-light and laser
 // scanners do: dropout at grazing angles, random loss on some materials (hair), Gaussian depth
-// noise along the ray, and random holes.
+// noise along the ray, random holes, and optionally spikes (a few pixels, alone or in small
+// clusters, whose depth is wrong by millimetres to centimetres: multipath and specular returns).
 //
 // Frame and units: the scene is given in the camera frame (FRGC's convention: the camera at the
 // origin looking along -Z, X to the right, Y up; image rows go down, so Y shrinks with the row,
@@ -15,6 +16,7 @@
 // rounding) on the scene surface, at the first intersection along its pixel's ray.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -108,6 +110,18 @@ struct ScannerOptions {
   int hole_count = 3;
   // Radius (mm, on the surface at the hole's centre) of each hole. Default 5. In [0, 1000].
   double hole_radius_mm = 5.0;
+  // Fraction of the measured pixels (after dropout and holes) turned into spikes: their depth
+  // along the ray is the exact one displaced by +-d, |d| log-uniform in [spike_min_mm,
+  // spike_max_mm] (toward the camera or away, equally likely). Default 0 (no spikes, and no
+  // random draws, so scans without spikes are unchanged). In [0, 0.2].
+  double spike_fraction = 0.0;
+  // Smallest and largest displacement (mm) of a spike. Defaults 3 and 60. min in (0, 1000],
+  // max in [spike_min_mm, 1000].
+  double spike_min_mm = 3.0;
+  double spike_max_mm = 60.0;
+  // Spikes come in clusters of 1 to this many neighbouring pixels (uniform), all displaced by
+  // the same d (one bad reflection covers a small patch). Default 4. In [1, 25].
+  int spike_cluster_pixels = 4;
 
   // Throws InputError naming the field when a value is out of range.
   void Check() const;
@@ -128,15 +142,19 @@ struct RangeScan {
   // (black where the ray hits nothing, darkened on back faces seen through openings), unlit
   // albedo. cols by rows, RGB.
   Image photo;
+  // Per pixel: 1 for a spike (a valid pixel whose depth is exact_depth +- its displacement, no
+  // noise), else 0. Size rows*cols.
+  std::vector<std::uint8_t> spikes;
   // Pixel counts, for reports.
   int hit_pixels = 0;
   int grazing_dropped = 0;
   int material_dropped = 0;
   int hole_dropped = 0;
+  int spike_pixels = 0;
 };
 
 // Scans `scene` with the camera of `options`: exact hits, then grazing-angle dropout, material
-// dropout, holes and noise, drawing from `random` in a fixed order (so one seed gives one scan).
+// dropout, holes, noise and spikes, drawing from `random` in a fixed order (so one seed gives one scan).
 RangeScan ScanScene(const std::vector<SceneSurface>& scene, const ScannerOptions& options,
                     Random* random);
 

@@ -59,6 +59,19 @@ nlohmann::json ToJson(const ScannerOptions& o) {
           {"hole_radius_mm", o.hole_radius_mm}};
 }
 
+// The scanner's parameters; the spike ones only when spikes are on, so that case.json of a case
+// without spikes keeps the bytes it had before spikes existed.
+nlohmann::json ScannerJson(const ScannerOptions& o) {
+  nlohmann::json json = ToJson(o);
+  if (o.spike_fraction > 0.0) {
+    json["spike_fraction"] = o.spike_fraction;
+    json["spike_min_mm"] = o.spike_min_mm;
+    json["spike_max_mm"] = o.spike_max_mm;
+    json["spike_cluster_pixels"] = o.spike_cluster_pixels;
+  }
+  return json;
+}
+
 nlohmann::json ToJson(const DistractorOptions& o) {
   return {{"scalp", o.scalp},
           {"hair", o.hair},
@@ -331,7 +344,8 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
     const std::uint8_t* rgb = result.photo.at(c, r);
     result.scan.colors.row(v) << rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0;
     result.scan.uvs.row(v) << (c + 0.5) / camera.cols, 1.0 - (r + 0.5) / camera.rows;
-    result.scan_labels[v] = range_scan.labels[r * camera.cols + c];
+    const int pixel = r * camera.cols + c;
+    result.scan_labels[v] = range_scan.labels[pixel];
   }
 
   // Ground truth.
@@ -356,6 +370,7 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
     if (r < 0 || c < 0 || r >= camera.rows || c >= camera.cols) continue;
     const int index = r * camera.cols + c;
     if (!range_scan.image.valid[index] || range_scan.labels[index] != kLabelFace) continue;
+    if (range_scan.spikes[index]) continue;
     if (std::abs(range_scan.exact_depth[index] - p.norm()) > depth_tolerance) continue;
     result.ground_truth_visible[i] = 1;
     ++visible;
@@ -372,7 +387,7 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
       {"seed", seed},
       {"frame", frame},
       {"face", scene.description},
-      {"scanner", ToJson(options.scanner)},
+      {"scanner", ScannerJson(options.scanner)},
       {"distractors", ToJson(options.distractors)},
       {"pose",
        {{"max_rotation_deg", options.max_rotation_deg},
@@ -392,6 +407,9 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
         {"hole_dropped", range_scan.hole_dropped},
         {"template_vertices", n},
         {"template_vertices_visible", visible}}}};
+  if (options.scanner.spike_fraction > 0.0) {
+    result.parameters["counts"]["spike_pixels"] = range_scan.spike_pixels;
+  }
   return result;
 }
 

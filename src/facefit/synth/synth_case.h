@@ -14,13 +14,14 @@
 //                            scan_texture.png; .abs: FRGC layout with the photo as scan.ppm)
 //   scan_texture.png         the colour photo registered with the range image (not for .abs)
 //   scan_labels.txt          per scan vertex: what it is (0 face, 1 scalp, 2 hair, 3 ear,
-//                            4 neck, 5 shoulders, 6 background, 7 eye), one per line
+//                            4 neck, 5 shoulders, 6 background, 7 eye, 8 spike), one per line
 //   ground_truth.ply         the true face in template topology, in scan coordinates (vertex i
 //                            is where template vertex i belongs), with its true colours
 //   ground_truth.json        scale, rotation (3x3 row-major), translation of scan_from_template,
 //                            unit, and the true landmark positions when the face has landmarks
 //   ground_truth_visible.txt per template vertex: 1 when the scan measured it (its pixel holds a
-//                            valid face point within 1 mm + 3 pixel footprints in depth), else 0
+//                            valid face point, not a spike, within 1 mm + 3 pixel footprints in
+//                            depth), else 0
 //   ground_truth_texture.png the true texture in the face's UV layout, when there is one
 //   case.json                every parameter and the counts of what was scanned
 // The same inputs and seed give the same bytes.
@@ -123,7 +124,7 @@ struct ScanCase {
   RangeImage range_image;
   // The registered colour photo, cols by rows.
   Image photo;
-  // Per scan vertex: SceneLabel.
+  // Per scan vertex: SceneLabel (kLabelSpike for a spike, whatever surface its pixel saw).
   std::vector<int> scan_labels;
   // The true face in template topology, scan frame, with true per-vertex colours (and the
   // face's UVs when it has them).
