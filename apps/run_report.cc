@@ -16,7 +16,9 @@ std::vector<std::pair<std::string, std::string>> SetFlags() {
   gflags::GetAllFlags(&all);
   std::vector<std::pair<std::string, std::string>> set;
   for (const gflags::CommandLineFlagInfo& flag : all) {
-    if (!flag.is_default && flag.name != "flagfile") set.emplace_back(flag.name, flag.current_value);
+    // Only facefit's own flags: glog's (logtostderr, set by main) do not redo a run.
+    const bool ours = flag.filename.find("apps/") != std::string::npos;
+    if (!flag.is_default && ours) set.emplace_back(flag.name, flag.current_value);
   }
   return set;
 }

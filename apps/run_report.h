@@ -12,8 +12,8 @@
 
 namespace facefit::app {
 
-// Every flag the user set (command line or flagfile), as name/value pairs for D/flags.txt;
-// --flagfile itself is left out because its flags are listed one by one.
+// Every facefit flag the user set (command line or flagfile), as name/value pairs for
+// D/flags.txt; --flagfile itself is left out because its flags are listed one by one.
 std::vector<std::pair<std::string, std::string>> SetFlags();
 
 // Writes the template, the alignment, the fit (when `fit` is not null), flags.txt and the figures

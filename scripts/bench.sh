@@ -21,7 +21,7 @@
 #
 # Usage: scripts/bench.sh BUILD_DIR [REPORT.md]   (run from the checkout; default
 #        docs/benchmarks.md)
-#        BENCH_SECTIONS=robust scripts/bench.sh ...   runs only section 6 (~5 min) and replaces
+#        BENCH_SECTIONS=robust scripts/bench.sh ...   runs only section 6 (~6 min) and replaces
 #        that section and its commands in an existing REPORT.md, for retuning configs/robust.flags
 #        without the whole suite.
 set -euo pipefail
@@ -128,7 +128,7 @@ done
 # name seed synth-scan flags: hair everywhere (no dropout), a wall 90-150 mm behind the nose tip
 # (just behind the face's outline, where the fit's distance test still sees it), extra noise,
 # spikes (1.5 % and 2 % of the measured pixels, 3-60 mm along the ray, clusters of 1-4 pixels:
-# the ones of a few mm pass the fit's distance test and are what a loss has to handle).
+# the synth-scan defaults).
 robust_cases=(
   "hair_wall90 21 --background --background_gap_mm=90 --hair_dropout=0"
   "hair_wall150_noise 22 --background --background_gap_mm=150 --hair_dropout=0 --noise_sigma=0.6"

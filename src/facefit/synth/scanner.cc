@@ -82,7 +82,7 @@ void AddSpikes(const ScannerOptions& options, const RangeCamera& camera, const R
       if (r < 0 || c < 0 || r >= camera.rows || c >= camera.cols) continue;
       const int pixel = r * camera.cols + c;
       if (!scan->image.valid[pixel] || scan->spikes[pixel]) continue;
-      double t = hits.depth[pixel] + 0.5 * sign * magnitude;
+      double t = hits.depth[pixel] + sign * magnitude;
       // A spike toward the camera cannot pass it: a very near surface gets the far one instead.
       if (t <= 0.0) t = hits.depth[pixel] + magnitude;
       scan->image.xyz.row(pixel) = (t * camera.RayDirection(r, c)).transpose();

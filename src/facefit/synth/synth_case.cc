@@ -345,7 +345,7 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
     result.scan.colors.row(v) << rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0;
     result.scan.uvs.row(v) << (c + 0.5) / camera.cols, 1.0 - (r + 0.5) / camera.rows;
     const int pixel = r * camera.cols + c;
-    result.scan_labels[v] = range_scan.labels[pixel];
+    result.scan_labels[v] = range_scan.spikes[pixel] ? kLabelSpike : range_scan.labels[pixel];
   }
 
   // Ground truth.
