@@ -126,6 +126,14 @@ int RunDemo(const std::vector<std::string>& positional) {
   if (!FLAGS_demo_synthetic && !have_real) {
     ThrowExpected("--demo_synthetic=false", "the real scan to run instead (see --demo_real)", "no real scan");
   }
+  TemplateOptions template_options;
+  template_options.target_vertices = FLAGS_demo_template_vertices;
+  try {
+    template_options.Check();
+  } catch (const InputError& error) {
+    throw InputError(std::string("--demo_template_vertices: ") + error.what());
+  }
+  MakeDirectories(out_dir);
   const auto start = std::chrono::steady_clock::now();
   std::vector<std::pair<std::string, std::string>> runs;
   std::cout << "facefit demo -> " << out_dir << std::endl;
@@ -137,8 +145,6 @@ int RunDemo(const std::vector<std::string>& positional) {
               << "): template, scan with scalp, hair, neck, shoulders, holes, noise and colour, "
                  "in cm under a random pose"
               << std::endl;
-    TemplateOptions template_options;
-    template_options.target_vertices = FLAGS_demo_template_vertices;
     const FaceModel model(template_options);
     CaseOptions case_options;
     case_options.unit = "cm";
