@@ -110,21 +110,11 @@ AlignResult AlignWith(const Config& config, const Mesh& template_mesh, const Mes
   return result;
 }
 
-// The paper's SICP as written (configs/paper.flags), except 2000 sampled vertices instead of
-// all, which keeps 100 iterations affordable here and does not change where eq. 3 leads.
+// The paper's SICP as written, except 2000 sampled vertices instead of all, which keeps 100
+// iterations affordable here and does not change where eq. 3 leads.
 SicpOptions PaperOptions() {
-  SicpOptions options;
-  options.init = SicpInit::kCentroid;
-  options.residual = SicpResidual::kPointToPoint;
-  options.loss = "none";
-  options.reject_distance = 0.0;
-  options.reject_normal_angle_deg = 180.0;
-  options.reject_boundary = false;
-  options.symmetric = false;
-  options.min_scale_ratio = 1e-9;
-  options.max_scale_ratio = std::numeric_limits<double>::infinity();
+  SicpOptions options = PaperSicpOptions();
   options.sample = 2000;
-  options.max_iterations = 100;
   return options;
 }
 

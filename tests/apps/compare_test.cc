@@ -23,17 +23,10 @@ const char kCsvHeader[] =
     "variant,solver,linear_solver,energy,loss,seconds,iterations,final_energy,"
     "max_rel_diff_vs_reference,mean_abs_diff_vs_reference,gt_mean_error,gt_p95_error,status";
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 // The rows of the CSV (header first), fields split at commas (the tests' statuses have none).
 std::vector<std::vector<std::string>> ReadCsv(const std::string& path) {
   std::vector<std::vector<std::string>> rows;
-  std::istringstream lines(ReadText(path));
+  std::istringstream lines(testing::ReadFile(path));
   std::string line;
   while (std::getline(lines, line)) {
     std::vector<std::string> fields;
@@ -208,14 +201,14 @@ TEST_F(CompareCli, UnknownVariantIsRefusedByName) {
 
 TEST_F(CompareCli, OutputCsvEqualToAnInputIsRefused) {
   const std::string scan = *dir_ + "/case/scan.ply";
-  const std::string before = ReadText(scan);
+  const std::string before = testing::ReadFile(scan);
   std::string output;
   EXPECT_EQ(RunCommand(FacefitBinary() + " compare" + Inputs() +
                            " --variants=linear_cholmod --out_csv=" + scan,
                        &output),
             2)
       << output;
-  EXPECT_EQ(ReadText(scan), before);
+  EXPECT_EQ(testing::ReadFile(scan), before);
 }
 
 }  // namespace

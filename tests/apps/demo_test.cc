@@ -20,13 +20,6 @@ namespace fs = std::filesystem;
 using testing::FacefitBinary;
 using testing::RunCommand;
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 // Distinct colours and the standard deviation of the grey level: a flat or nearly flat picture
 // (a failed render) has few colours and almost no spread.
 void ExpectRealImage(const fs::path& path) {
@@ -69,7 +62,7 @@ TEST(Demo, RunsThePipelineAndWritesARealReport) {
   const fs::path page = run / "report" / "index.html";
   ASSERT_TRUE(fs::is_regular_file(page));
   ASSERT_TRUE(fs::is_regular_file(fs::path(dir) / "index.html"));
-  const std::string html = ReadText(page);
+  const std::string html = testing::ReadFile(page);
   const std::regex link("(?:src|href)=\"([^\"#][^\"]*)\"");
   int pngs = 0;
   for (auto it = std::sregex_iterator(html.begin(), html.end(), link); it != std::sregex_iterator(); ++it) {
@@ -84,7 +77,7 @@ TEST(Demo, RunsThePipelineAndWritesARealReport) {
 
   // The numbers exist and are finite; the loose bounds catch a broken pipeline, not a slightly
   // worse one: a fit whose mean vertex error exceeds 10 % of the face width (~14 mm) has failed.
-  const nlohmann::json metrics = nlohmann::json::parse(ReadText(run / "report" / "metrics.json"));
+  const nlohmann::json metrics = nlohmann::json::parse(testing::ReadFile(run / "report" / "metrics.json"));
   ASSERT_TRUE(metrics.contains("vertex_error")) << metrics.dump();
   ASSERT_TRUE(metrics.contains("alignment_error")) << metrics.dump();
   const double width = metrics["face_width"].get<double>();

@@ -192,15 +192,11 @@ TEST(FitCli, ReportWritesTheRunDirectoryAndAPageWhoseLinksExist) {
   for (const char* name : {"align.json", "fit.json", "fitted.obj", "template.obj", "flags.txt"}) {
     EXPECT_TRUE(fs::is_regular_file(fs::path(run) / name)) << name;
   }
-  std::ifstream flags_file(run + "/flags.txt");
-  const std::string flags((std::istreambuf_iterator<char>(flags_file)),
-                          std::istreambuf_iterator<char>());
+  const std::string flags = testing::ReadFile(run + "/flags.txt");
   EXPECT_NE(flags.find("--stages=2"), std::string::npos) << flags;
   const fs::path page = fs::path(run) / "report" / "index.html";
   ASSERT_TRUE(fs::is_regular_file(page)) << out;
-  std::ifstream page_file(page);
-  const std::string html((std::istreambuf_iterator<char>(page_file)),
-                         std::istreambuf_iterator<char>());
+  const std::string html = testing::ReadFile(page);
   const std::regex link("(?:src|href)=\"([^\"#][^\"]*)\"");
   int links = 0;
   for (auto it = std::sregex_iterator(html.begin(), html.end(), link); it != std::sregex_iterator();

@@ -18,13 +18,6 @@ namespace fs = std::filesystem;
 using testing::FacefitBinary;
 using testing::RunCommand;
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 // A run directory with a scan, an aligned and a fitted template, their JSON files and flags.
 std::string MakeRunDir() {
   const std::string dir = testing::MakeTempDir("cmd-report");
@@ -56,7 +49,7 @@ TEST(ReportCommand, WritesAPageWhoseLinksAllExist) {
   EXPECT_NE(out.find("times: align 0.10 s fit 0.20 s"), std::string::npos) << out;
   const fs::path page = fs::path(dir) / "report" / "index.html";
   ASSERT_TRUE(fs::is_regular_file(page));
-  const std::string html = ReadText(page);
+  const std::string html = testing::ReadFile(page);
   const std::regex link("(?:src|href)=\"([^\"#][^\"]*)\"");
   int count = 0;
   for (auto it = std::sregex_iterator(html.begin(), html.end(), link); it != std::sregex_iterator(); ++it) {

@@ -30,13 +30,6 @@ Outcome RunFacefit(const std::string& arguments) {
   return outcome;
 }
 
-std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream bytes;
-  bytes << in.rdbuf();
-  return bytes.str();
-}
-
 // Small and fast: a 2000-vertex face on a 120 x 160 scanner with the default field of view.
 const char* kSmall = "--resolution=2000 --scanner_rows=120 --scanner_cols=160 --scanner_pixel_mm=2.8";
 
@@ -52,7 +45,7 @@ TEST(SynthTemplate, WritesMeshLandmarksAndTexture) {
   const std::vector<int> landmarks = ReadVertexIndexList(dir + "/T.landmarks.txt");
   EXPECT_GE(landmarks.size(), 10u);
   for (int v : landmarks) EXPECT_LT(v, mesh.num_vertices());
-  EXPECT_NE(ReadBytes(dir + "/T.landmarks.txt").find("nose_tip"), std::string::npos);
+  EXPECT_NE(testing::ReadFile(dir + "/T.landmarks.txt").find("nose_tip"), std::string::npos);
 }
 
 TEST(SynthTemplate, RefusesBadArguments) {
@@ -71,12 +64,12 @@ TEST(SynthScan, SameSeedGivesTheSameBytes) {
   for (const auto& entry : fs::directory_iterator(dir + "/a")) {
     const std::string name = entry.path().filename().string();
     if (name == "case.json") continue;  // Records its own --out_dir.
-    EXPECT_EQ(ReadBytes(entry.path().string()), ReadBytes(dir + "/b/" + name)) << name;
+    EXPECT_EQ(testing::ReadFile(entry.path().string()), testing::ReadFile(dir + "/b/" + name)) << name;
     ++files;
   }
   EXPECT_GE(files, 7);
-  const nlohmann::json a = nlohmann::json::parse(ReadBytes(dir + "/a/case.json"));
-  nlohmann::json b = nlohmann::json::parse(ReadBytes(dir + "/b/case.json"));
+  const nlohmann::json a = nlohmann::json::parse(testing::ReadFile(dir + "/a/case.json"));
+  nlohmann::json b = nlohmann::json::parse(testing::ReadFile(dir + "/b/case.json"));
   b["command"]["flags"]["out_dir"] = a["command"]["flags"]["out_dir"];
   EXPECT_EQ(a, b);
   EXPECT_EQ(a["face"]["expression"]["jaw_open"], 0.5);
@@ -134,7 +127,7 @@ TEST(ScanMesh, ScansASimulatedMeshMonkFace) {
   const Outcome outcome = RunFacefit("scan-mesh --mesh=" + mesh + " --scanner_rows=120 --scanner_cols=160 "
                               "--scanner_pixel_mm=2.8 --out_dir=" + dir);
   ASSERT_EQ(outcome.exit_code, 0) << outcome.output;
-  const nlohmann::json parameters = nlohmann::json::parse(ReadBytes(dir + "/case.json"));
+  const nlohmann::json parameters = nlohmann::json::parse(testing::ReadFile(dir + "/case.json"));
   EXPECT_EQ(parameters["face"]["mesh_unit"], "mm");
   EXPECT_GT(parameters["counts"]["valid_pixels_by_label"]["face"].get<int>(), 1000);
 }
@@ -144,15 +137,15 @@ TEST(SynthSequence, WritesFramesWithOnePose) {
   const Outcome outcome = RunFacefit("synth-sequence " + std::string(kSmall) +
                               " --frames=3 --fps=30 --expression=jaw_open:0:1,smile_left:0.5 --out_dir=" + dir);
   ASSERT_EQ(outcome.exit_code, 0) << outcome.output;
-  const nlohmann::json sequence = nlohmann::json::parse(ReadBytes(dir + "/sequence.json"));
+  const nlohmann::json sequence = nlohmann::json::parse(testing::ReadFile(dir + "/sequence.json"));
   EXPECT_EQ(sequence["frames"], 3);
   EXPECT_EQ(sequence["frame_list"].size(), 3u);
   const Sim3 first = ReadSim3Json(dir + "/frame_00000/ground_truth.json");
   const Sim3 final_pose = ReadSim3Json(dir + "/frame_00002/ground_truth.json");
   EXPECT_EQ(first.rotation, final_pose.rotation);  // A fixed camera: one similarity for all frames.
   EXPECT_EQ(first.translation, final_pose.translation);
-  EXPECT_NE(ReadBytes(dir + "/frame_00000/ground_truth.ply"), ReadBytes(dir + "/frame_00002/ground_truth.ply"));
-  const nlohmann::json last = nlohmann::json::parse(ReadBytes(dir + "/frame_00002/case.json"));
+  EXPECT_NE(testing::ReadFile(dir + "/frame_00000/ground_truth.ply"), testing::ReadFile(dir + "/frame_00002/ground_truth.ply"));
+  const nlohmann::json last = nlohmann::json::parse(testing::ReadFile(dir + "/frame_00002/case.json"));
   EXPECT_DOUBLE_EQ(last["time_s"].get<double>(), 2.0 / 30.0);
   EXPECT_DOUBLE_EQ(last["face"]["expression"]["jaw_open"].get<double>(), 1.0);
   EXPECT_EQ(RunFacefit("synth-sequence " + std::string(kSmall) + " --frames=0 --out_dir=" + dir + "/bad").exit_code, 2);

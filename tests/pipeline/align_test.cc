@@ -150,29 +150,12 @@ TEST(Align, CentroidStartIsEquationThree) {
   EXPECT_EQ(CentroidStart(a, b, false).scale, 1.0);
 }
 
-// The paper's SICP as written: eq. 3, point-to-point, no rejection, closed form.
-SicpOptions PaperOptions() {
-  SicpOptions options;
-  options.init = SicpInit::kCentroid;
-  options.residual = SicpResidual::kPointToPoint;
-  options.loss = "none";
-  options.reject_distance = 0.0;
-  options.reject_normal_angle_deg = 180.0;
-  options.reject_boundary = false;
-  options.symmetric = false;
-  options.min_scale_ratio = 1e-9;
-  options.max_scale_ratio = std::numeric_limits<double>::infinity();
-  options.sample = 0;
-  options.max_iterations = 100;
-  return options;
-}
-
 TEST(Align, PlainSicpRmsNeverIncreases) {
   // Classic ICP: re-pairing cannot raise the error and the exact solve cannot either.
   const Mesh& tmpl = FaceTemplate();
   Mesh scan = tmpl;
   scan.positions = Similarity(2.0, 10.0, {1, 1, 0}, {3, 1, 2}).Apply(tmpl.positions);
-  SicpOptions options = PaperOptions();
+  SicpOptions options = PaperSicpOptions();
   options.max_iterations = 20;
   options.tolerance = 0.0;
   const AlignResult result = Align(tmpl, scan, options);
@@ -188,7 +171,7 @@ TEST(Align, ClosedFormAndCeresFollowTheSameIterations) {
   const Mesh& tmpl = FaceTemplate();
   Mesh scan = tmpl;
   scan.positions = Similarity(0.01, 8.0, {0, 1, 1}, {0.1, 0.2, 0.3}).Apply(tmpl.positions);
-  SicpOptions options = PaperOptions();
+  SicpOptions options = PaperSicpOptions();
   options.max_iterations = 15;
   options.tolerance = 0.0;
   const AlignResult closed_form = Align(tmpl, scan, options);
@@ -207,7 +190,7 @@ TEST(Align, ReportsAScaleCollapseInsteadOfHidingIt) {
   const Mesh& tmpl = FaceTemplate();
   Mesh plane = testing::MakeGrid(40, 40, 2000.0, 2000.0);
   plane.positions.rowwise() -= Eigen::RowVector3d(1000.0, 1000.0, 0.0);
-  SicpOptions options = PaperOptions();
+  SicpOptions options = PaperSicpOptions();
   AlignResult result = Align(tmpl, plane, options);
   EXPECT_FALSE(result.converged);
   EXPECT_NE(result.warning.find("collapsing"), std::string::npos) << result.warning;

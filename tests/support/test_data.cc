@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 namespace facefit::testing {
 namespace fs = std::filesystem;
@@ -94,5 +96,12 @@ int RunCommand(const std::string& command, std::string* output) {
 }
 
 std::string FacefitBinary() { return FACEFIT_BINARY; }
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
 
 }  // namespace facefit::testing

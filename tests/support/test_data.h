@@ -26,6 +26,9 @@ int RunCommand(const std::string& command, std::string* output = nullptr);
 // Path of the built facefit executable.
 std::string FacefitBinary();
 
+// The whole file's bytes; empty when it cannot be read.
+std::string ReadFile(const std::string& path);
+
 }  // namespace facefit::testing
 
 // Skips the test with a clear message when the shared data folder is missing.

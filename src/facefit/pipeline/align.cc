@@ -374,6 +374,24 @@ std::string ToString(SicpResidual residual) {
   return residual == SicpResidual::kPointToPoint ? "point_to_point" : "point_to_plane";
 }
 
+SicpOptions PaperSicpOptions() {
+  SicpOptions options;
+  options.init = SicpInit::kCentroid;
+  options.solver = SicpSolver::kClosedForm;
+  options.residual = SicpResidual::kPointToPoint;
+  options.loss = "none";
+  options.reject_distance = 0.0;
+  options.reject_normal_angle_deg = 180.0;
+  options.reject_boundary = false;
+  options.trim_fraction = 0.0;
+  options.symmetric = false;
+  options.min_scale_ratio = 1e-9;
+  options.max_scale_ratio = std::numeric_limits<double>::infinity();
+  options.sample = 0;
+  options.max_iterations = 100;
+  return options;
+}
+
 void SicpOptions::Check() const {
   const std::string where = "SicpOptions.";
   if (!(init_max_rotation_deg >= 0.0 && init_max_rotation_deg <= 180.0)) {

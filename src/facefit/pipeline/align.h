@@ -117,6 +117,11 @@ struct SicpOptions {
   void Check() const;
 };
 
+// The paper's SICP as written (configs/paper.flags): eq. 3 start, point-to-point closed-form
+// steps, no robust loss, rejection, trimming, symmetric pairs or scale bounds, every template
+// vertex (sample 0), at most 100 iterations.
+SicpOptions PaperSicpOptions();
+
 // One SICP iteration of the final stage.
 struct SicpIterationReport {
   double rms = 0.0;           // RMS distance of the accepted pairs at this iteration (scan units).
