@@ -160,6 +160,7 @@ struct BenchCase {
 struct Outcome {
   double rotation_deg = 0.0, scale = 0.0, translation = 0.0, seconds = 0.0;
   double cpu_seconds = 0.0;  // Process CPU time of the Align call (all threads).
+  double index_seconds = 0.0, search_seconds = 0.0;  // Parts of `seconds`.
   bool success = false;
 };
 
@@ -172,6 +173,8 @@ Outcome Score(const BenchCase& c, const AlignResult& result) {
   outcome.translation = (result.scan_from_template * centroid - c.truth * centroid).norm() /
                         (c.truth.scale * Width(tmpl));
   outcome.seconds = result.seconds;
+  outcome.index_seconds = result.index_seconds;
+  outcome.search_seconds = result.search_seconds;
   outcome.success = outcome.rotation_deg < 2.0 && outcome.scale < 0.02 && outcome.translation < 0.02;
   return outcome;
 }
@@ -482,10 +485,12 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   // Speed on the ICT set: the 9.4k-vertex ICT template on ~100k-vertex scans.
   for (size_t k = 0; k < configs.size(); ++k) {
     if (configs[k].name != "default") continue;
-    std::vector<double> seconds, cpu, vertices;
+    std::vector<double> seconds, cpu, vertices, index, search;
     for (size_t i = 0; i < outcomes[k].size(); ++i) {
       if (case_sets[i] != "ict") continue;
       seconds.push_back(outcomes[k][i].seconds);
+      index.push_back(outcomes[k][i].index_seconds);
+      search.push_back(outcomes[k][i].search_seconds);
       cpu.push_back(outcomes[k][i].cpu_seconds);
       vertices.push_back(scan_vertices[i]);
     }
@@ -494,7 +499,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
                 << Fixed(Median(vertices) / 1000.0, 0) << "k vertices, median): median "
                 << Fixed(Median(seconds), 3) << " s, p90 " << Fixed(Percentile(seconds, 0.9), 3)
                 << " s wall clock (median CPU " << Fixed(Median(cpu), 3)
-                << " s), including the closest-point index build.\n";
+                << " s), of which the closest-point index build " << Fixed(Median(index), 3)
+                << " s and the global search " << Fixed(Median(search), 3) << " s.\n";
     }
   }
   if (!data_dir.empty()) {

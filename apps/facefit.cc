@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <malloc.h>
 #include <map>
 #include <set>
 
@@ -173,6 +174,11 @@ int main(int argc, char** argv) {
   using namespace facefit::app;
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;
+  // A fit allocates and frees megabyte buffers every iteration (factorisations, pair arrays).
+  // glibc would hand each back to the kernel and page-fault it in again, which cost 15 % of the
+  // speed benchmark's solve time; keeping them in the heap for reuse does not.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest threshold on 64-bit.
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   if (argc < 2 || std::string(argv[1]) == "help" || std::string(argv[1]) == "--help" ||
       std::string(argv[1]) == "-h") {
     if (argc >= 3) {

@@ -79,6 +79,9 @@ DEFINE_string(ceres_trust_region, "levenberg_marquardt",
 DEFINE_string(ceres_preconditioner, "jacobi",
               "--solver=ceres with cgnr or iterative_schur: preconditioner. Options are: "
               "identity|jacobi|schur_jacobi.");
+DEFINE_bool(ceres_dynamic_sparsity, true,
+            "--solver=ceres with sparse_normal_cholesky: factorise the Jacobian's scalar pattern, "
+            "where x, y and z decouple (true|false).");
 DEFINE_int32(ceres_threads, 2, "--solver=ceres: threads (>= 1).");
 DEFINE_int32(ceres_max_iterations, 100,
              "--solver=ceres: most trust-region iterations per fit iteration (>= 1).");
@@ -126,6 +129,7 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   options.ceres.preconditioner =
       ParseCeresPreconditioner(FLAGS_ceres_preconditioner, "--ceres_preconditioner");
   options.ceres.num_threads = FLAGS_ceres_threads;
+  options.ceres.dynamic_sparsity = FLAGS_ceres_dynamic_sparsity;
   options.ceres.max_iterations = FLAGS_ceres_max_iterations;
   options.ceres.progress_to_stdout = VLOG_IS_ON(2);
   try {

@@ -32,6 +32,7 @@ DECLARE_int32(refine_pose_probe_stages);
 DECLARE_string(ceres_linear_solver);
 DECLARE_string(ceres_trust_region);
 DECLARE_string(ceres_preconditioner);
+DECLARE_bool(ceres_dynamic_sparsity);
 DECLARE_int32(ceres_threads);
 DECLARE_int32(ceres_max_iterations);
 

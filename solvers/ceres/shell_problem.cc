@@ -187,6 +187,8 @@ ceres::Solver::Summary ShellProblem::Solve(const CeresShellOptions& options) {
   solver_options.preconditioner_type = options.preconditioner;
   solver_options.trust_region_strategy_type = options.trust_region;
   solver_options.num_threads = options.num_threads;
+  solver_options.dynamic_sparsity =
+      options.dynamic_sparsity && options.linear_solver == ceres::SPARSE_NORMAL_CHOLESKY;
   const bool exact_step = options.trust_region == ceres::LEVENBERG_MARQUARDT &&
                           options.linear_solver != ceres::CGNR &&
                           options.linear_solver != ceres::ITERATIVE_SCHUR;

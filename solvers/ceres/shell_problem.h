@@ -58,6 +58,12 @@ struct CeresShellOptions {
   // Ceres then reports NO_CONVERGENCE with a usable solution. Dogleg (which regularises its
   // Gauss-Newton step) and the iterative solvers (inexact steps) always iterate. Default true.
   bool single_step_when_linear = true;
+  // SPARSE_NORMAL_CHOLESKY only: let Ceres drop the exact zeros of every Jacobian block and
+  // factorise the scalar pattern. A vertex's 3x3 blocks of the shell and fit residuals are
+  // multiples of the identity, so x, y and z then form three independent systems instead of one
+  // with 3x3 dense blocks: on the 9.4k-vertex ICT template one solve took 0.78 s instead of
+  // 2.6 s, at half the memory, with the same final cost. Default true.
+  bool dynamic_sparsity = true;
   // Print Ceres' per-iteration progress to stdout. Default false.
   bool progress_to_stdout = false;
 

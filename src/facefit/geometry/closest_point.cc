@@ -18,6 +18,7 @@
 #include "facefit/mesh/normals.h"
 #include "facefit/mesh/topology.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/parallel.h"
 
 namespace facefit {
 namespace {
@@ -175,35 +176,17 @@ std::vector<int> SpatialOrder(const Points& queries) {
   return order;
 }
 
-// Runs `work(begin, end)` over [0, count) split into one contiguous chunk per core.
-template <typename Work>
-void ParallelChunks(int count, const Work& work) {
-  // Below this many queries per thread, starting a thread costs more than it saves.
-  constexpr int kMinQueriesPerThread = 256;
-  const int cores = std::max(1u, std::thread::hardware_concurrency());
-  const int threads = std::clamp(count / kMinQueriesPerThread, 1, cores);
-  if (threads == 1) {
-    work(0, count);
-    return;
-  }
-  std::vector<std::thread> pool;
-  const int chunk = (count + threads - 1) / threads;
-  for (int t = 1; t < threads; ++t) {
-    const int begin = std::min(count, t * chunk), end = std::min(count, begin + chunk);
-    pool.emplace_back([&work, begin, end] { work(begin, end); });
-  }
-  work(0, std::min(count, chunk));
-  for (std::thread& thread : pool) thread.join();
-}
+// Below this many queries per thread, starting a thread costs more than it saves.
+constexpr int kMinQueriesPerThread = 256;
 
 // `values` (`stride` entries per item) reordered so that item p is the old item order[p].
 template <typename T>
 std::vector<T> Permuted(const std::vector<T>& values, const std::vector<std::uint32_t>& order,
                         int stride) {
-  std::vector<T> permuted;
-  permuted.reserve(values.size());
-  for (std::uint32_t old : order) {
-    permuted.insert(permuted.end(), values.begin() + stride * old, values.begin() + stride * (old + 1));
+  std::vector<T> permuted(values.size());
+  for (size_t p = 0; p < order.size(); ++p) {
+    std::copy_n(values.begin() + stride * static_cast<size_t>(order[p]), stride,
+                permuted.begin() + stride * p);
   }
   return permuted;
 }
@@ -234,11 +217,13 @@ struct SurfaceIndex::Impl {
   std::unique_ptr<KdTree> vertex_tree;
   std::vector<std::uint32_t> vertex_from_tree_order;  // Mesh vertex of every tree point.
 
-  void Build();
+  void BuildLevels();
+  void BuildBoundaryTables();
+  void BuildVertexTree();
   SurfacePoint Finish(const Eigen::Vector3d& query, const ClosestTriangleSearch& search) const;
 };
 
-void SurfaceIndex::Impl::Build() {
+void SurfaceIndex::Impl::BuildLevels() {
   const int num_triangles = static_cast<int>(triangles.rows());
   std::vector<Eigen::Vector3d> centres(num_triangles);
   std::vector<double> radii(num_triangles);
@@ -264,26 +249,45 @@ void SurfaceIndex::Impl::Build() {
   levels.reserve(members.size());
   for (const auto& [unused_level, faces] : members) {
     Level& level = levels.emplace_back();
-    level.centres.xyz.reserve(3 * faces.size());
-    level.corners.reserve(9 * faces.size());
-    for (int f : faces) {
-      level.triangles.push_back(f);
-      level.radii.push_back(radii[f]);
-      level.max_radius = std::max(level.max_radius, radii[f]);
-      level.centre_box.extend(centres[f]);
-      for (int d = 0; d < 3; ++d) level.centres.xyz.push_back(centres[f](d));
-      for (int k = 0; k < 3; ++k) {
-        for (int d = 0; d < 3; ++d) level.corners.push_back(positions(triangles(f, k), d));
-      }
+    level.centres.xyz.resize(3 * faces.size());
+    for (size_t p = 0; p < faces.size(); ++p) {
+      level.max_radius = std::max(level.max_radius, radii[faces[p]]);
+      level.centre_box.extend(centres[faces[p]]);
+      for (int d = 0; d < 3; ++d) level.centres.xyz[3 * p + d] = centres[faces[p]](d);
     }
     level.tree = std::make_unique<KdTree>(3, level.centres,
                                           nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
+    // The per-triangle arrays are written once, straight in tree order: permuted copies doubled
+    // the fresh memory, whose page faults cost more than the arithmetic.
     const std::vector<std::uint32_t> order = StoreInTreeOrder(level.tree.get(), &level.centres);
-    level.radii = Permuted(level.radii, order, 1);
-    level.corners = Permuted(level.corners, order, 9);
-    level.triangles = Permuted(level.triangles, order, 1);
+    level.triangles.resize(faces.size());
+    level.radii.resize(faces.size());
+    level.corners.resize(9 * faces.size());
+    for (size_t p = 0; p < order.size(); ++p) {
+      const int f = faces[order[p]];
+      level.triangles[p] = f;
+      level.radii[p] = radii[f];
+      for (int k = 0; k < 3; ++k) {
+        for (int d = 0; d < 3; ++d) level.corners[9 * p + 3 * k + d] = positions(triangles(f, k), d);
+      }
+    }
   }
+}
 
+void SurfaceIndex::Impl::BuildBoundaryTables() {
+  // One edge sort serves both boundary tables.
+  boundary_edges = (EdgeFaceCounts(triangles).array() == 1).matrix();
+  boundary_vertices.assign(positions.rows(), false);
+  for (int f = 0; f < triangles.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      if (!boundary_edges(f, k)) continue;
+      boundary_vertices[triangles(f, (k + 1) % 3)] = true;
+      boundary_vertices[triangles(f, (k + 2) % 3)] = true;
+    }
+  }
+}
+
+void SurfaceIndex::Impl::BuildVertexTree() {
   vertices.xyz.assign(positions.data(), positions.data() + positions.size());
   vertex_tree =
       std::make_unique<KdTree>(3, vertices, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
@@ -327,20 +331,16 @@ SurfaceIndex::SurfaceIndex(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   Impl& impl = *impl_;
   impl.positions = mesh.positions;
   impl.triangles = mesh.triangles;
+  // The parts are independent: on two cores the build takes the longer of the two halves.
+  std::thread side([&impl] {
+    impl.BuildBoundaryTables();
+    impl.BuildVertexTree();
+  });
   impl.vertex_normals =
       mesh.has_normals() ? mesh.normals : VertexNormals(mesh.positions, mesh.triangles);
   impl.face_normals = FaceNormals(mesh.positions, mesh.triangles);
-  // One edge sort serves both boundary tables.
-  impl.boundary_edges = (EdgeFaceCounts(mesh.triangles).array() == 1).matrix();
-  impl.boundary_vertices.assign(mesh.num_vertices(), false);
-  for (int f = 0; f < mesh.num_triangles(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      if (!impl.boundary_edges(f, k)) continue;
-      impl.boundary_vertices[mesh.triangles(f, (k + 1) % 3)] = true;
-      impl.boundary_vertices[mesh.triangles(f, (k + 2) % 3)] = true;
-    }
-  }
-  impl.Build();
+  impl.BuildLevels();
+  side.join();
 }
 
 SurfaceIndex::~SurfaceIndex() = default;
@@ -361,7 +361,7 @@ SurfacePoint SurfaceIndex::Closest(const Eigen::Vector3d& query) const {
 std::vector<SurfacePoint> SurfaceIndex::ClosestAll(const Points& queries) const {
   std::vector<SurfacePoint> results(queries.rows());
   const std::vector<int> order = SpatialOrder(queries);
-  ParallelChunks(static_cast<int>(queries.rows()), [&](int begin, int end) {
+  ParallelChunks(static_cast<int>(queries.rows()), kMinQueriesPerThread, [&](int begin, int end) {
     for (int k = begin; k < end; ++k) results[order[k]] = Closest(queries.row(order[k]).transpose());
   });
   return results;
@@ -380,7 +380,7 @@ int SurfaceIndex::NearestVertex(const Eigen::Vector3d& query, double* squared_di
 std::vector<int> SurfaceIndex::NearestVertexAll(const Points& queries) const {
   std::vector<int> results(queries.rows());
   const std::vector<int> order = SpatialOrder(queries);
-  ParallelChunks(static_cast<int>(queries.rows()), [&](int begin, int end) {
+  ParallelChunks(static_cast<int>(queries.rows()), kMinQueriesPerThread, [&](int begin, int end) {
     for (int k = begin; k < end; ++k) results[order[k]] = NearestVertex(queries.row(order[k]).transpose());
   });
   return results;

@@ -24,18 +24,38 @@ struct CornerEdge {
   int corner;  // The edge is opposite this corner.
 };
 
-// Every triangle's three edges, sorted by key so equal edges are adjacent.
+// Every triangle's three edges, sorted by key (then face) so equal edges are adjacent. A counting
+// sort on the smaller vertex, then an insertion sort of each vertex's few edges: linear time, where
+// one sort of all 3F edges was a third of building a 100k-vertex scan's closest-point index.
 std::vector<CornerEdge> SortedCornerEdges(const Triangles& triangles) {
-  std::vector<CornerEdge> edges;
-  edges.reserve(3 * static_cast<size_t>(triangles.rows()));
-  for (int f = 0; f < triangles.rows(); ++f) {
+  const int num_faces = static_cast<int>(triangles.rows());
+  if (num_faces == 0) return {};
+  CHECK_GE(triangles.minCoeff(), 0) << "negative vertex index in a triangle";
+  const int num_vertices = triangles.maxCoeff() + 1;
+  std::vector<int> bucket_start(num_vertices + 1, 0);
+  for (int f = 0; f < num_faces; ++f) {
     for (int k = 0; k < 3; ++k) {
-      edges.push_back({EdgeKey(triangles(f, (k + 1) % 3), triangles(f, (k + 2) % 3)), f, k});
+      ++bucket_start[std::min(triangles(f, (k + 1) % 3), triangles(f, (k + 2) % 3)) + 1];
     }
   }
-  std::sort(edges.begin(), edges.end(), [](const CornerEdge& a, const CornerEdge& b) {
-    return a.key < b.key || (a.key == b.key && a.face < b.face);
-  });
+  std::partial_sum(bucket_start.begin(), bucket_start.end(), bucket_start.begin());
+  std::vector<int> next(bucket_start.begin(), bucket_start.end() - 1);
+  std::vector<CornerEdge> edges(3 * static_cast<size_t>(num_faces));
+  for (int f = 0; f < num_faces; ++f) {  // Ascending faces, so each bucket is face-sorted.
+    for (int k = 0; k < 3; ++k) {
+      const int a = triangles(f, (k + 1) % 3), b = triangles(f, (k + 2) % 3);
+      edges[next[std::min(a, b)]++] = {EdgeKey(a, b), f, k};
+    }
+  }
+  for (int v = 0; v < num_vertices; ++v) {
+    // Stable on the key, so equal keys keep their face order.
+    for (int i = bucket_start[v] + 1; i < bucket_start[v + 1]; ++i) {
+      const CornerEdge edge = edges[i];
+      int j = i;
+      for (; j > bucket_start[v] && edges[j - 1].key > edge.key; --j) edges[j] = edges[j - 1];
+      edges[j] = edge;
+    }
+  }
   return edges;
 }
 

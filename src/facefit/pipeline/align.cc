@@ -132,7 +132,8 @@ struct Scene {
   const SurfaceIndex& scan;
   const SurfaceIndex* template_surface;  // For symmetric pairs; may be null.
   const ScanCloud& cloud;
-  const std::vector<std::uint64_t>& cloud_rank;  // A fixed random rank of every cloud point.
+  // Every cloud point, in a fixed random order (ascending rank).
+  const std::vector<int>& cloud_by_rank;
 };
 
 // Pairs at `pose`: sampled template vertices to the scan surface, and (symmetric) scan cloud
@@ -156,13 +157,18 @@ PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_samp
   if (scene.template_surface != nullptr) {
     // Scan points near the template: within 2.5 h of its centroid (its vertices reach ~2 h).
     const Eigen::Vector3d centre = pose * scene.tmpl.centroid;
-    std::vector<int> chosen = scene.cloud.WithinRadius(centre, 2.5 * h);
-    // The same scan points from one iteration to the next (lowest fixed random rank first), so
-    // the RMS does not jitter with the sample and the tolerance test means something.
-    const size_t count = std::min(chosen.size(), template_sample.size());
-    std::nth_element(chosen.begin(), chosen.begin() + count, chosen.end(),
-                     [&](int a, int b) { return scene.cloud_rank[a] < scene.cloud_rank[b]; });
-    chosen.resize(count);
+    // The same scan points from one iteration to the next (the first of the fixed random order
+    // that fall near), so the RMS does not jitter with the sample and the tolerance test means
+    // something. Walking that order stops after about #sample / (fraction near) points.
+    const double radius_squared = 2.5 * h * 2.5 * h;
+    std::vector<int> chosen;
+    chosen.reserve(template_sample.size());
+    for (const int i : scene.cloud_by_rank) {
+      if (chosen.size() == template_sample.size()) break;
+      if ((scene.cloud.positions().row(i).transpose() - centre).squaredNorm() < radius_squared) {
+        chosen.push_back(i);
+      }
+    }
     std::sort(chosen.begin(), chosen.end());
     backward_targets = Rows(scene.cloud.positions(), chosen);
     backward_normals = Rows(scene.cloud.normals(), chosen);
@@ -496,10 +502,13 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
 
   const std::vector<int> template_sample =
       RandomSubset(tmpl.positions.rows(), options.sample, options.seed);
-  std::vector<std::uint64_t> cloud_rank(cloud.size());
+  std::vector<std::pair<std::uint64_t, int>> ranked(cloud.size());
   std::mt19937_64 rank_rng(options.seed + 2);
-  for (std::uint64_t& rank : cloud_rank) rank = rank_rng();
-  const Scene scene{tmpl, *scan_surface, template_surface.get(), cloud, cloud_rank};
+  for (int i = 0; i < cloud.size(); ++i) ranked[i] = {rank_rng(), i};
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<int> cloud_by_rank(cloud.size());
+  for (int i = 0; i < cloud.size(); ++i) cloud_by_rank[i] = ranked[i].second;
+  const Scene scene{tmpl, *scan_surface, template_surface.get(), cloud, cloud_by_rank};
   StageResult stage = RunSicp(scene, template_sample, start, options);
   result.scan_from_template = stage.pose;
   result.history = stage.history;

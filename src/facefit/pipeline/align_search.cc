@@ -14,6 +14,7 @@
 #include "facefit/mesh/normals.h"
 #include "facefit/mesh/topology.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/parallel.h"
 #include "solvers/closed_form/umeyama.h"
 
 namespace facefit {
@@ -154,17 +155,6 @@ int ScanCloud::NearestWithin(const Eigen::Vector3d& query, double radius,
   tree_->index->findNeighbors(result, query.data(), nanoflann::SearchParams(0, 0.0f, false));
   *squared_distance = result.worstDist();
   return result.best();
-}
-
-std::vector<int> ScanCloud::WithinRadius(const Eigen::Vector3d& center, double radius) const {
-  std::vector<std::pair<std::uint32_t, double>> matches;
-  tree_->index->radiusSearch(center.data(), radius * radius, matches,
-                             nanoflann::SearchParams(0, 0.0f, false));
-  std::vector<int> indices;
-  indices.reserve(matches.size());
-  for (const auto& match : matches) indices.push_back(static_cast<int>(match.first));
-  std::sort(indices.begin(), indices.end());
-  return indices;
 }
 
 double InlierFraction(const AlignTemplate& tmpl, const std::vector<int>& sample,
@@ -501,13 +491,17 @@ GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& clou
     const Points points = refine_points.topRows(count);
     const Points normals = refine_normals.topRows(count);
     const std::vector<int> scored(refine_sample.begin(), refine_sample.begin() + count);
-    for (Candidate& candidate : candidates) {
-      RefineOnCloud(tmpl, points, normals, cloud, candidate.bounds,
-                    options.estimate_scale, begin_iteration, round.end_iteration, kTotalIterations,
-                    0.5, 0.04, &candidate.hypothesis.pose);
-      candidate.hypothesis.score =
-          InlierFraction(tmpl, scored, cloud, candidate.hypothesis.pose, round.tau);
-    }
+    // Candidates refine independently: one per core at a time.
+    ParallelChunks(static_cast<int>(candidates.size()), 1, [&](int first, int last) {
+      for (int c = first; c < last; ++c) {
+        Candidate& candidate = candidates[c];
+        RefineOnCloud(tmpl, points, normals, cloud, candidate.bounds, options.estimate_scale,
+                      begin_iteration, round.end_iteration, kTotalIterations, 0.5, 0.04,
+                      &candidate.hypothesis.pose);
+        candidate.hypothesis.score =
+            InlierFraction(tmpl, scored, cloud, candidate.hypothesis.pose, round.tau);
+      }
+    });
     std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
       return a.hypothesis.score > b.hypothesis.score;
     });

@@ -44,8 +44,6 @@ class ScanCloud {
   // cloud point is that close. The bound makes queries far from the cloud (a bad hypothesis)
   // cheap.
   int NearestWithin(const Eigen::Vector3d& query, double radius, double* squared_distance) const;
-  // Indices of the cloud points within `radius` of `center`.
-  std::vector<int> WithinRadius(const Eigen::Vector3d& center, double radius) const;
 
   const Points& positions() const { return positions_; }  // #C by 3.
   const Points& normals() const { return normals_; }      // #C by 3, unit.
