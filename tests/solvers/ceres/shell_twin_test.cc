@@ -99,6 +99,7 @@ struct CeresVariant {
   std::string name;
   ceres::LinearSolverType linear_solver;
   ceres::TrustRegionStrategyType trust_region;
+  bool dynamic_sparsity = true;  // Only read by SPARSE_NORMAL_CHOLESKY.
 };
 
 class ShellTwinTest : public ::testing::TestWithParam<std::tuple<ShellEnergy, CeresVariant>> {};
@@ -112,6 +113,7 @@ TEST_P(ShellTwinTest, CeresAndClosedFormReachTheSameMinimiser) {
     CeresShellOptions options;
     options.linear_solver = variant.linear_solver;
     options.trust_region = variant.trust_region;
+    options.dynamic_sparsity = variant.dynamic_sparsity;
     const TwinResult ceres = SolveCeres(c, energy, ks, kb, 2.0, options);
     // Both minimise the same convex quadratic; Ceres stops at relative cost change 1e-12, the
     // factorisations are exact to rounding, and the Hessian's condition number here is ~1e5, so
@@ -132,6 +134,8 @@ INSTANTIATE_TEST_SUITE_P(
         ::testing::Values(ShellEnergy::kPaper, ShellEnergy::kVariational),
         ::testing::Values(
             CeresVariant{"sparse_lm", ceres::SPARSE_NORMAL_CHOLESKY, ceres::LEVENBERG_MARQUARDT},
+            CeresVariant{"sparse_lm_3x3_blocks", ceres::SPARSE_NORMAL_CHOLESKY,
+                         ceres::LEVENBERG_MARQUARDT, false},
             CeresVariant{"sparse_dogleg", ceres::SPARSE_NORMAL_CHOLESKY, ceres::DOGLEG},
             CeresVariant{"cgnr_lm", ceres::CGNR, ceres::LEVENBERG_MARQUARDT},
             CeresVariant{"dense_qr_lm", ceres::DENSE_QR, ceres::LEVENBERG_MARQUARDT})),
