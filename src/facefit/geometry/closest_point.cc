@@ -276,15 +276,9 @@ void SurfaceIndex::Impl::BuildLevels() {
 
 void SurfaceIndex::Impl::BuildBoundaryTables() {
   // One edge sort serves both boundary tables.
-  boundary_edges = (EdgeFaceCounts(triangles).array() == 1).matrix();
-  boundary_vertices.assign(positions.rows(), false);
-  for (int f = 0; f < triangles.rows(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      if (!boundary_edges(f, k)) continue;
-      boundary_vertices[triangles(f, (k + 1) % 3)] = true;
-      boundary_vertices[triangles(f, (k + 2) % 3)] = true;
-    }
-  }
+  const Triangles counts = EdgeFaceCounts(triangles);
+  boundary_edges = (counts.array() == 1).matrix();
+  boundary_vertices = BoundaryVertexFlags(triangles, counts, static_cast<int>(positions.rows()));
 }
 
 void SurfaceIndex::Impl::BuildVertexTree() {

@@ -168,11 +168,16 @@ std::vector<std::vector<int>> BoundaryLoops(const Triangles& triangles, int num_
 }
 
 std::vector<bool> BoundaryVertexFlags(const Triangles& triangles, int num_vertices) {
-  const Triangles counts = EdgeFaceCounts(triangles);
+  return BoundaryVertexFlags(triangles, EdgeFaceCounts(triangles), num_vertices);
+}
+
+std::vector<bool> BoundaryVertexFlags(const Triangles& triangles, const Triangles& edge_face_counts,
+                                      int num_vertices) {
+  CHECK_EQ(edge_face_counts.rows(), triangles.rows());
   std::vector<bool> flags(num_vertices, false);
   for (int f = 0; f < triangles.rows(); ++f) {
     for (int k = 0; k < 3; ++k) {
-      if (counts(f, k) == 1) {
+      if (edge_face_counts(f, k) == 1) {
         flags[triangles(f, (k + 1) % 3)] = true;
         flags[triangles(f, (k + 2) % 3)] = true;
       }

@@ -25,6 +25,10 @@ std::vector<std::vector<int>> BoundaryLoops(const Triangles& triangles, int num_
 
 // true for every vertex on a boundary edge. Size num_vertices.
 std::vector<bool> BoundaryVertexFlags(const Triangles& triangles, int num_vertices);
+// The same from edge_face_counts = EdgeFaceCounts(triangles), for a caller that needs the counts
+// too (one edge sort instead of two).
+std::vector<bool> BoundaryVertexFlags(const Triangles& triangles, const Triangles& edge_face_counts,
+                                      int num_vertices);
 
 // Sorted neighbour lists (vertices sharing an edge). Size num_vertices.
 std::vector<std::vector<int>> OneRings(const Triangles& triangles, int num_vertices);
