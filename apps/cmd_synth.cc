@@ -136,6 +136,20 @@ CaseOptions CaseOptionsFromFlags() {
   return options;
 }
 
+// `flags` and those every scanning command takes: CaseOptionsFromFlags' flags, the face colour
+// and the case's output.
+std::vector<std::string> WithCaseFlags(std::vector<std::string> flags) {
+  for (const char* name :
+       {"color", "scanner_rows", "scanner_cols", "scanner_pixel_mm", "scanner_distance_mm",
+        "grazing_angle_deg", "noise_sigma", "hole_count", "hole_radius", "spike_fraction",
+        "spike_min_mm", "spike_max_mm", "spike_cluster_pixels", "scalp", "hair", "ears", "neck",
+        "shoulders", "background", "background_gap_mm", "hair_dropout", "max_rotation_deg",
+        "max_translation_mm", "unit", "scale_ratio", "format", "out_dir", "seed"}) {
+    flags.push_back(name);
+  }
+  return flags;
+}
+
 TemplateOptions TemplateOptionsFromFlags() {
   TemplateOptions options;
   options.target_vertices = FLAGS_resolution;
@@ -389,34 +403,19 @@ FACEFIT_REGISTER_COMMAND("synth-template", "Write the synthetic neutral face tem
 FACEFIT_REGISTER_COMMAND(
     "synth-scan", "Scan a random synthetic face; write scan + exact ground truth",
     "--out_dir=D [--seed=S] [--format=ply|obj|abs|wrl] [--expression=NAME:W,...] [flags]",
-    {"resolution", "expression", "mean_identity", "color", "eyes", "scanner_rows", "scanner_cols",
-     "scanner_pixel_mm", "scanner_distance_mm", "grazing_angle_deg", "noise_sigma", "hole_count",
-     "hole_radius", "spike_fraction", "spike_min_mm", "spike_max_mm", "spike_cluster_pixels",
-     "scalp", "hair", "ears", "neck", "shoulders", "background", "background_gap_mm",
-     "hair_dropout", "max_rotation_deg", "max_translation_mm", "unit", "scale_ratio", "format",
-     "preview", "out_dir", "seed"},
+    WithCaseFlags({"resolution", "expression", "mean_identity", "eyes", "preview"}),
     RunSynthScan);
 
 FACEFIT_REGISTER_COMMAND(
     "scan-mesh", "Scan any face mesh with the virtual scanner; write scan + ground truth",
     "--mesh=M.obj --out_dir=D [--seed=S] [--mesh_unit=auto] [--format=ply] [flags]",
-    {"mesh", "mesh_unit", "mesh_frame", "color", "scanner_rows", "scanner_cols", "scanner_pixel_mm",
-     "scanner_distance_mm", "grazing_angle_deg", "noise_sigma", "hole_count", "hole_radius",
-     "spike_fraction", "spike_min_mm", "spike_max_mm", "spike_cluster_pixels", "scalp", "hair",
-     "ears", "neck", "shoulders", "background", "background_gap_mm", "hair_dropout",
-     "max_rotation_deg", "max_translation_mm", "unit", "scale_ratio", "format", "preview",
-     "out_dir", "seed"},
+    WithCaseFlags({"mesh", "mesh_unit", "mesh_frame", "preview"}),
     RunScanMesh);
 
 FACEFIT_REGISTER_COMMAND(
     "synth-sequence", "Scan a synthetic face over time (4D) with ramping expressions",
     "--out_dir=D --frames=N [--fps=25] --expression=NAME:W0:W1,... [--seed=S] [flags]",
-    {"resolution", "expression", "mean_identity", "color", "eyes", "frames", "fps", "scanner_rows",
-     "scanner_cols", "scanner_pixel_mm", "scanner_distance_mm", "grazing_angle_deg", "noise_sigma",
-     "hole_count", "hole_radius", "spike_fraction", "spike_min_mm", "spike_max_mm",
-     "spike_cluster_pixels", "scalp", "hair", "ears", "neck", "shoulders", "background",
-     "background_gap_mm", "hair_dropout", "max_rotation_deg", "max_translation_mm", "unit",
-     "scale_ratio", "format", "out_dir", "seed"},
+    WithCaseFlags({"resolution", "expression", "mean_identity", "eyes", "frames", "fps"}),
     RunSynthSequence);
 
 FACEFIT_REGISTER_COMMAND("bench-scan", "Time the virtual scanner against a brute-force ray caster",
