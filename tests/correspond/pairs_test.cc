@@ -4,6 +4,7 @@
 
 #include "facefit/util/errors.h"
 #include "support/test_data.h"
+#include "support/expect_input_error.h"
 
 namespace facefit {
 namespace {
@@ -96,12 +97,7 @@ TEST(FindPairs, RejectsByDistanceMedianAndTrimming) {
 TEST(PairOptions, CheckNamesTheBadField) {
   PairOptions options;
   options.trim_fraction = 1.0;
-  try {
-    options.Check();
-    FAIL() << "no InputError";
-  } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find("trim_fraction"), std::string::npos);
-  }
+  EXPECT_INPUT_ERROR(options.Check(), "trim_fraction");
   options = PairOptions();
   options.max_normal_angle_deg = 0.0;
   EXPECT_THROW(options.Check(), InputError);

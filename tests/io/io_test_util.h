@@ -1,5 +1,6 @@
 #pragma once
-// Helpers shared by the io tests: writing fixture files, exact mesh comparison, error messages.
+// Helpers shared by the io tests: writing fixture files, exact mesh comparison, and
+// EXPECT_INPUT_ERROR (support/expect_input_error.h).
 
 #include <gtest/gtest.h>
 
@@ -8,6 +9,7 @@
 
 #include "facefit/mesh/mesh.h"
 #include "facefit/util/errors.h"
+#include "support/expect_input_error.h"
 
 namespace facefit::testing {
 
@@ -28,15 +30,3 @@ inline void ExpectSameMesh(const Mesh& a, const Mesh& b) {
 }
 
 }  // namespace facefit::testing
-
-// Expects `statement` to throw InputError whose message contains `substring`.
-#define EXPECT_INPUT_ERROR(statement, substring)                                   \
-  do {                                                                             \
-    try {                                                                          \
-      statement;                                                                   \
-      ADD_FAILURE() << "expected InputError containing '" << (substring) << "'";   \
-    } catch (const ::facefit::InputError& error) {                                 \
-      EXPECT_NE(std::string(error.what()).find(substring), std::string::npos)      \
-          << "message: " << error.what();                                          \
-    }                                                                              \
-  } while (0)

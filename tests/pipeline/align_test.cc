@@ -10,6 +10,7 @@
 #include "facefit/util/errors.h"
 #include "solvers/closed_form/umeyama.h"
 #include "support/test_data.h"
+#include "support/expect_input_error.h"
 
 namespace facefit {
 namespace {
@@ -216,36 +217,28 @@ TEST(Align, DegenerateScansAreInputErrors) {
 }
 
 TEST(SicpOptions, CheckNamesTheBadField) {
-  auto expect_field = [](SicpOptions options, const std::string& field) {
-    try {
-      options.Check();
-      ADD_FAILURE() << "no InputError for " << field;
-    } catch (const InputError& error) {
-      EXPECT_NE(std::string(error.what()).find(field), std::string::npos) << error.what();
-    }
-  };
   SicpOptions options;
   EXPECT_NO_THROW(options.Check());
   options.loss = "l1";
-  expect_field(options, "loss");
+  EXPECT_INPUT_ERROR(options.Check(), "loss");
   options = SicpOptions();
   options.loss_scale = 0.0;
-  expect_field(options, "loss_scale");
+  EXPECT_INPUT_ERROR(options.Check(), "loss_scale");
   options = SicpOptions();
   options.min_scale_ratio = 1.5;
-  expect_field(options, "min_scale_ratio");
+  EXPECT_INPUT_ERROR(options.Check(), "min_scale_ratio");
   options = SicpOptions();
   options.trim_fraction = 1.0;
-  expect_field(options, "trim_fraction");
+  EXPECT_INPUT_ERROR(options.Check(), "trim_fraction");
   options = SicpOptions();
   options.reject_normal_angle_deg = 0.0;
-  expect_field(options, "reject_normal_angle_deg");
+  EXPECT_INPUT_ERROR(options.Check(), "reject_normal_angle_deg");
   options = SicpOptions();
   options.sample = -1;
-  expect_field(options, "sample");
+  EXPECT_INPUT_ERROR(options.Check(), "sample");
   options = SicpOptions();
   options.max_iterations = 0;
-  expect_field(options, "max_iterations");
+  EXPECT_INPUT_ERROR(options.Check(), "max_iterations");
   EXPECT_THROW(ParseSicpSolver("lm", "--solver"), InputError);
   EXPECT_EQ(ParseSicpResidual("point_to_plane", "r"), SicpResidual::kPointToPlane);
 }

@@ -6,6 +6,7 @@
 
 #include "facefit/synth/face_model.h"
 #include "facefit/util/errors.h"
+#include "support/expect_input_error.h"
 
 namespace facefit {
 namespace {
@@ -78,12 +79,7 @@ TEST(MakeHeadDistractors, ScalpMeetsTheOutlineFromBehind) {
 TEST(DistractorOptions, CheckNamesTheField) {
   DistractorOptions options;
   options.hair_dropout = 2.0;
-  try {
-    options.Check();
-    FAIL() << "expected InputError";
-  } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find("hair_dropout"), std::string::npos);
-  }
+  EXPECT_INPUT_ERROR(options.Check(), "hair_dropout");
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "facefit/mesh/topology.h"
 #include "facefit/util/errors.h"
 #include "support/test_data.h"
+#include "support/expect_input_error.h"
 
 namespace facefit {
 namespace {
@@ -290,12 +291,7 @@ TEST(ExpressionRamps, InterpolateLinearly) {
 TEST(TemplateOptions, CheckNamesTheField) {
   TemplateOptions options;
   options.target_vertices = 10;
-  try {
-    options.Check();
-    FAIL() << "expected InputError";
-  } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find("target_vertices"), std::string::npos);
-  }
+  EXPECT_INPUT_ERROR(options.Check(), "target_vertices");
 }
 
 }  // namespace

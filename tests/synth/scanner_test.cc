@@ -7,6 +7,7 @@
 
 #include "facefit/util/errors.h"
 #include "support/test_data.h"
+#include "support/expect_input_error.h"
 
 namespace facefit {
 namespace {
@@ -332,30 +333,17 @@ TEST(ScanScene, PhotoCarriesSurfaceColours) {
 TEST(ScannerOptions, CheckNamesTheField) {
   ScannerOptions options;
   options.noise_sigma_mm = -1.0;
-  try {
-    options.Check();
-    FAIL() << "expected InputError";
-  } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find("noise_sigma_mm"), std::string::npos);
-  }
-  const auto expect_refused = [](const ScannerOptions& bad, const std::string& field) {
-    try {
-      bad.Check();
-      ADD_FAILURE() << "expected InputError for " << field;
-    } catch (const InputError& error) {
-      EXPECT_NE(std::string(error.what()).find(field), std::string::npos) << error.what();
-    }
-  };
+  EXPECT_INPUT_ERROR(options.Check(), "noise_sigma_mm");
   ScannerOptions spikes;
   spikes.spike_fraction = 0.25;
-  expect_refused(spikes, "spike_fraction");
+  EXPECT_INPUT_ERROR(spikes.Check(), "spike_fraction");
   spikes = ScannerOptions();
   spikes.spike_min_mm = 10.0;
   spikes.spike_max_mm = 5.0;
-  expect_refused(spikes, "spike_max_mm");
+  EXPECT_INPUT_ERROR(spikes.Check(), "spike_max_mm");
   spikes = ScannerOptions();
   spikes.spike_cluster_pixels = 0;
-  expect_refused(spikes, "spike_cluster_pixels");
+  EXPECT_INPUT_ERROR(spikes.Check(), "spike_cluster_pixels");
 }
 
 }  // namespace

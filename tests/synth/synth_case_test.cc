@@ -15,6 +15,7 @@
 #include "facefit/io/transform_json.h"
 #include "facefit/util/errors.h"
 #include "support/test_data.h"
+#include "support/expect_input_error.h"
 
 namespace facefit {
 namespace {
@@ -323,12 +324,7 @@ TEST(CaseOptions, CheckNamesTheField) {
   EXPECT_THROW(options.Check(), InputError);
   options.unit = "m";
   options.scale_ratio = 1e4;
-  try {
-    options.Check();
-    FAIL() << "expected InputError";
-  } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find("scale_ratio"), std::string::npos);
-  }
+  EXPECT_INPUT_ERROR(options.Check(), "scale_ratio");
 }
 
 }  // namespace
