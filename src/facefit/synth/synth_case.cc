@@ -48,21 +48,17 @@ bool IsUnit(const std::string& unit) { return unit == "mm" || unit == "cm" || un
 
 nlohmann::json ToJson(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-nlohmann::json ToJson(const ScannerOptions& o) {
-  return {{"rows", o.rows},
-          {"cols", o.cols},
-          {"pixel_size_mm", o.pixel_size_mm},
-          {"distance_mm", o.distance_mm},
-          {"grazing_angle_deg", o.grazing_angle_deg},
-          {"noise_sigma_mm", o.noise_sigma_mm},
-          {"hole_count", o.hole_count},
-          {"hole_radius_mm", o.hole_radius_mm}};
-}
-
 // The scanner's parameters; the spike ones only when spikes are on, so that case.json of a case
 // without spikes keeps the bytes it had before spikes existed.
-nlohmann::json ScannerJson(const ScannerOptions& o) {
-  nlohmann::json json = ToJson(o);
+nlohmann::json ToJson(const ScannerOptions& o) {
+  nlohmann::json json = {{"rows", o.rows},
+                         {"cols", o.cols},
+                         {"pixel_size_mm", o.pixel_size_mm},
+                         {"distance_mm", o.distance_mm},
+                         {"grazing_angle_deg", o.grazing_angle_deg},
+                         {"noise_sigma_mm", o.noise_sigma_mm},
+                         {"hole_count", o.hole_count},
+                         {"hole_radius_mm", o.hole_radius_mm}};
   if (o.spike_fraction > 0.0) {
     json["spike_fraction"] = o.spike_fraction;
     json["spike_min_mm"] = o.spike_min_mm;
@@ -387,7 +383,7 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
       {"seed", seed},
       {"frame", frame},
       {"face", scene.description},
-      {"scanner", ScannerJson(options.scanner)},
+      {"scanner", ToJson(options.scanner)},
       {"distractors", ToJson(options.distractors)},
       {"pose",
        {{"max_rotation_deg", options.max_rotation_deg},
