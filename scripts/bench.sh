@@ -63,10 +63,8 @@ run() {
 start_seconds=$SECONDS
 
 # The 2k-vertex template and case of section 2, also the clean case of section 6.
-make_case_2k() {
-  run template_2k synth-template --resolution=2000 --out_mesh="$work/t2000.obj"
-  run scan_2k synth-scan --seed=1 --resolution=2000 --out_dir="$work/case_2k"
-}
+run template_2k synth-template --resolution=2000 --out_mesh="$work/t2000.obj"
+run scan_2k synth-scan --seed=1 --resolution=2000 --out_dir="$work/case_2k"
 
 if [[ $sections == all ]]; then
 # --- 1. stages: the default case --------------------------------------------------------------
@@ -78,7 +76,6 @@ run accuracy bench-fit --bench_fit_sets=synth --bench_fit_cases=3 --bench_fit_po
   --bench_fit_solvers=closed_form --bench_fit_energies=paper,variational
 
 # --- 2. compare: every variant on one case ----------------------------------------------------
-make_case_2k
 run compare compare --template="$work/t2000.obj" --scan="$work/case_2k/scan.ply" \
   --ground_truth="$work/case_2k/ground_truth.ply" --out_csv="$work/compare.csv"
 
@@ -114,8 +111,6 @@ if [[ -d "$data_dir/meshmonk" && -d "$data_dir/ict-face" ]]; then
 else
   echo "real data: skipped, $data_dir (meshmonk/, ict-face/) is absent" > "$work/real.out"
 fi
-else
-  make_case_2k
 fi
 
 # --- 6. robust losses on scans with outliers ---------------------------------------------------
