@@ -331,18 +331,17 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
   row.solver = FitSolverName(options.solver);
   row.face_width_mm = c.face_width_mm;
   Sim3 start = c.reference_pose;
+  // Only SICP's pose is refined; the reference pose is the truth.
+  PoseRefineOptions refine;
   if (pose == "sicp") {
     const AlignResult align = Align(*c.template_mesh, c.scan, sicp_options);
     start = align.scan_from_template;
     row.align_seconds = align.seconds;
-    const PoseRefineOptions refine = PoseRefineOptionsFromFlags();
-    if (refine.rounds > 0) {
-      const PoseRefineResult refined =
-          RefinePoseByFit(*c.template_mesh, SurfaceIndex(c.scan), start, options, refine);
-      start = refined.scan_from_template;
-      row.align_seconds += refined.seconds;
-    }
+    refine = PoseRefineOptionsFromFlags();
   }
+  const RefinedFitResult run = RefineAndFit(*c.template_mesh, c.scan, start, options, refine);
+  start = run.refinement.scan_from_template;
+  row.align_seconds += run.refinement.seconds;
   if (pose == "sicp" && c.has_reference_pose) {
     row.pose_rotation_deg = RotationAngleDeg(start.rotation, c.reference_pose.rotation);
     row.pose_scale_ratio = start.scale / c.reference_pose.scale;
@@ -351,7 +350,7 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
     row.pose_translation_mm =
         (start * centroid - c.reference_pose * centroid).norm() * c.mm_per_unit;
   }
-  const FitResult fit = Fit(*c.template_mesh, c.scan, start, options);
+  const FitResult& fit = run.fit;
   row.fit_seconds = fit.seconds;
   row.rms_mm = fit.rms * c.mm_per_unit;
   row.accepted = fit.accepted_fraction;

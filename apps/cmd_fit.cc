@@ -142,10 +142,10 @@ int RunFit(const std::vector<std::string>& positional) {
     if (!align.warning.empty()) std::printf("alignment warning: %s\n", align.warning.c_str());
   }
   const PoseRefineOptions refine_options = PoseRefineOptionsFromFlags();
+  const RefinedFitResult run =
+      RefineAndFit(template_mesh, scan, scan_from_template, fit_options, refine_options);
   if (refine_options.rounds > 0) {
-    const PoseRefineResult refined = RefinePoseByFit(template_mesh, SurfaceIndex(scan),
-                                                     scan_from_template, fit_options,
-                                                     refine_options);
+    const PoseRefineResult& refined = run.refinement;
     alignment["before_refinement"] = Sim3ToJson(scan_from_template);
     alignment["refinement_rounds"] = refined.history.size();
     alignment["refinement_seconds"] = refined.seconds;
@@ -156,7 +156,7 @@ int RunFit(const std::vector<std::string>& positional) {
   }
   alignment["scan_from_template"] = Sim3ToJson(scan_from_template);
 
-  const FitResult fit = Fit(template_mesh, scan, scan_from_template, fit_options);
+  const FitResult& fit = run.fit;
   PrintReport(fit);
 
   WriteMesh(FLAGS_out_mesh, fit.fitted);

@@ -94,5 +94,40 @@ TEST(RefinePoseByFit, ZeroRoundsKeepsThePoseAndBadOptionsAreInputErrors) {
   EXPECT_THROW(options.Check(), InputError);
 }
 
+// The shared-index path is the two-step path: refine, then fit from the refined pose.
+TEST(RefineAndFit, EqualsRefinementThenFit) {
+  const Mesh patch = BumpedPatch();
+  const Sim3 truth = TruePose();
+  Mesh scan = patch;
+  scan.positions = truth.Apply(patch.positions);
+  Sim3 start = truth;
+  start.scale *= 1.06;
+  PoseRefineOptions options;
+  options.rounds = 2;
+  const RefinedFitResult run = RefineAndFit(patch, scan, start, ProbeOptions(), options);
+  const PoseRefineResult refined =
+      RefinePoseByFit(patch, SurfaceIndex(scan), start, ProbeOptions(), options);
+  ASSERT_EQ(run.refinement.history.size(), refined.history.size());
+  EXPECT_EQ(run.refinement.scan_from_template.scale, refined.scan_from_template.scale);
+  const FitResult fit = Fit(patch, scan, refined.scan_from_template, ProbeOptions());
+  EXPECT_EQ(run.fit.fitted.positions, fit.fitted.positions);
+  EXPECT_GE(run.fit.setup_seconds, 0.0);
+  EXPECT_GE(run.fit.seconds, run.fit.setup_seconds);
+
+  // No rounds: the fit from the given pose.
+  options.rounds = 0;
+  const RefinedFitResult unrefined = RefineAndFit(patch, scan, start, ProbeOptions(), options);
+  EXPECT_TRUE(unrefined.refinement.history.empty());
+  EXPECT_EQ(unrefined.fit.fitted.positions, Fit(patch, scan, start, ProbeOptions()).fitted.positions);
+}
+
+TEST(RefineAndFit, AScanWithoutTrianglesIsAnInputError) {
+  const Mesh patch = BumpedPatch();
+  Mesh cloud;
+  cloud.positions = patch.positions;
+  EXPECT_THROW(RefineAndFit(patch, cloud, TruePose(), ProbeOptions(), PoseRefineOptions()),
+               InputError);
+}
+
 }  // namespace
 }  // namespace facefit

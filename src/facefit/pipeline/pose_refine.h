@@ -51,4 +51,15 @@ PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& 
                                  const ShellFitOptions& fit_options,
                                  const PoseRefineOptions& options);
 
+// RefinePoseByFit, then the final fit from the refined pose, with one closest-point index of the
+// scan for both. The index build counts as the fit's setup time, as in FitSession::Fit(const
+// Mesh&). With options.rounds == 0 this is Fit() from `scan_from_template`.
+struct RefinedFitResult {
+  PoseRefineResult refinement;
+  FitResult fit;
+};
+RefinedFitResult RefineAndFit(const Mesh& template_mesh, const Mesh& scan,
+                              const Sim3& scan_from_template, const ShellFitOptions& fit_options,
+                              const PoseRefineOptions& options);
+
 }  // namespace facefit
