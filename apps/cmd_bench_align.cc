@@ -19,6 +19,7 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -54,6 +55,11 @@ DEFINE_string(bench_align_configs, "all",
               "Comma-separated configurations to score, or 'all'. Options are: default|ceres|"
               "point_to_point|loss_none|loss_cauchy|loss_soft_l1|loss_arctan|loss_tukey|"
               "no_symmetric|centroid_start|refine_by_fit|paper|plain_icp.");
+DEFINE_bool(bench_align_identifiability, false,
+            "Also print, for every synth_identity and simpop case, how far the surface determines "
+            "the least-squares truth: the stretches of the best affine map, SICP on the scan and "
+            "on the true face alone, and 10 rounds of probe fit + similarity started at the truth "
+            "(about 10 s more per case).");
 DEFINE_string(bench_align_data_dir, "",
               "Shared data folder (ict-face/, meshmonk/); empty: $FACEFIT_DATA_DIR, else "
               "../shared/data from the working directory.");
@@ -312,6 +318,69 @@ std::string Fixed(double value, int digits) {
   return out.str();
 }
 
+double SignedScalePercent(const Sim3& pose, const Sim3& truth) {
+  return 100.0 * (pose.scale / truth.scale - 1.0);
+}
+
+// One row of the identifiability table (--bench_align_identifiability) for a case whose truth is
+// a least-squares similarity. Three witnesses of what the surface alone determines:
+// - the stretches of the best affine map template -> true face, relative to the truth's scale:
+//   an anisotropic face has no single scale, only a range of defensible ones;
+// - SICP on the scan and on the true face alone (no artefacts, no distractors);
+// - probe fit + similarity (pose_refine.h) started at the truth: if the surface and the shell's
+//   smoothness pinned the truth, the rounds would stay there; where they settle is the pose a
+//   fit-based aligner converges to, however good its start.
+struct IdentifiabilityRow {
+  std::string text;  // A markdown table row.
+  bool sicp_outside_affine = false;
+  bool settled_fails = false;  // The last round from the truth fails the success criterion.
+};
+
+constexpr int kIdentifiabilityRounds = 10;
+
+IdentifiabilityRow Identifiability(const BenchCase& c, const AlignResult& true_face_alone) {
+  const Mesh& tmpl = *c.template_mesh;
+  const Eigen::RowVector3d template_mean = tmpl.positions.colwise().mean();
+  const Eigen::RowVector3d face_mean = c.true_face.positions.colwise().mean();
+  const Eigen::MatrixXd x = tmpl.positions.rowwise() - template_mean;
+  const Eigen::MatrixXd y = c.true_face.positions.rowwise() - face_mean;
+  // y_i = A x_i in the least-squares sense; its singular values, smallest first.
+  const Eigen::Matrix3d affine = (x.transpose() * x).ldlt().solve(x.transpose() * y).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> gram(affine.transpose() * affine);
+  const Eigen::Vector3d stretches = gram.eigenvalues().cwiseSqrt() / c.truth.scale;
+  const double low = 100.0 * (stretches(0) - 1.0), high = 100.0 * (stretches(2) - 1.0);
+  const double sicp_scale =
+      SignedScalePercent(Align(tmpl, c.scan, SicpOptions()).scan_from_template, c.truth);
+  PoseRefineOptions refine;
+  refine.rounds = kIdentifiabilityRounds;
+  refine.probe_stages = ShellFitOptions().schedule.stages;
+  refine.tolerance = 0.0;
+  const PoseRefineResult refined =
+      RefinePoseByFit(tmpl, SurfaceIndex(c.scan), c.truth, ShellFitOptions(), refine);
+  IdentifiabilityRow row;
+  row.sicp_outside_affine = sicp_scale < low || sicp_scale > high;
+  std::ostringstream text;
+  text << "| " << c.name << " | " << Fixed(low, 1) << " .. " << Fixed(high, 1) << " | "
+       << Fixed(sicp_scale, 2) << (row.sicp_outside_affine ? " (outside)" : "") << " | "
+       << Fixed(SignedScalePercent(true_face_alone.scan_from_template, c.truth), 2);
+  for (int round : {1, 3, kIdentifiabilityRounds}) {
+    if (round > static_cast<int>(refined.history.size())) {
+      text << " | -";
+      continue;
+    }
+    AlignResult settled;
+    settled.scan_from_template = refined.history[round - 1];
+    const Outcome outcome = Score(c, settled);
+    text << " | " << Fixed(outcome.rotation_deg, 2) << " / "
+         << Fixed(SignedScalePercent(settled.scan_from_template, c.truth), 2) << " / "
+         << Fixed(100.0 * outcome.translation, 2) << (outcome.success ? "" : " (fails)");
+    row.settled_fails = !outcome.success;
+  }
+  text << " |\n";
+  row.text = text.str();
+  return row;
+}
+
 // MeshMonk's real demoFace with Template.obj. DemoFaceLandmarks.csv does not lie on
 // demoFace.obj (its points are ~47 mm from the surface: another frame), so the landmark error is
 // measured up to a rigid motion: the aligned template's landmarks (the files hold 5 rows each,
@@ -412,6 +481,7 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   // no distractors): what a surface fit can reach against each set's truth.
   std::vector<std::vector<Outcome>> outcomes(configs.size());
   std::vector<Outcome> reference;
+  std::vector<IdentifiabilityRow> identifiability;
   std::vector<std::string> case_sets;
   std::vector<double> scan_vertices;
   const auto begin = std::chrono::steady_clock::now();
@@ -432,8 +502,12 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
               << ", " << outcome.seconds << " s" << (outcome.success ? "" : "  FAIL");
     }
     const std::clock_t cpu_begin = std::clock();
-    reference.push_back(Score(c, Align(*c.template_mesh, c.true_face, SicpOptions())));
+    const AlignResult true_face_alone = Align(*c.template_mesh, c.true_face, SicpOptions());
+    reference.push_back(Score(c, true_face_alone));
     reference.back().cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
+    if (FLAGS_bench_align_identifiability && (c.set == "synth_identity" || c.set == "simpop")) {
+      identifiability.push_back(Identifiability(c, true_face_alone));
+    }
   }
 
   std::cout << "facefit bench-align: " << source.size() << " cases (" << FLAGS_bench_align_per_set
@@ -481,6 +555,27 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   std::cout << "Truth: synth_mean and ict exact (the scanner's similarity); synth_identity and "
                "simpop least squares over the vertices (another face has no exact similarity; "
                "the reference row shows how close a surface fit of the true face gets to it).\n";
+  if (!identifiability.empty()) {
+    std::cout << "\nIdentifiability of the least-squares truth. Signed scale errors in %, rotation "
+                 "errors in deg, centroid errors in % of the face width, all against the truth. "
+                 "Affine: the stretches of the best affine map from the template's vertices to "
+                 "the true face's, relative to the truth's scale (outside: SICP's scale lies "
+                 "outside that range). From the truth: rounds of probe fit + similarity "
+                 "(pose_refine.h) started at the truth itself.\n\n"
+              << "| case | affine stretches (%) | SICP on the scan: scale | SICP on the true face "
+                 "alone: scale | from the truth, round 1: rot / scale / centroid | round 3 | round "
+              << kIdentifiabilityRounds << " |\n|---|---|---|---|---|---|---|\n";
+    int outside = 0, settled_fails = 0;
+    for (const IdentifiabilityRow& row : identifiability) {
+      std::cout << row.text;
+      outside += row.sicp_outside_affine;
+      settled_fails += row.settled_fails;
+    }
+    std::cout << "\nSICP's scale outside the affine stretches: " << outside << "/"
+              << identifiability.size() << "; started at the truth, round "
+              << kIdentifiabilityRounds << " fails the success criterion: " << settled_fails << "/"
+              << identifiability.size() << ".\n";
+  }
 
   // Speed on the ICT set: the 9.4k-vertex ICT template on ~100k-vertex scans.
   for (size_t k = 0; k < configs.size(); ++k) {
