@@ -341,7 +341,7 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
   }
   const RefinedFitResult run = RefineAndFit(*c.template_mesh, c.scan, start, options, refine);
   start = run.refinement.scan_from_template;
-  row.align_seconds += run.refinement.seconds;
+  if (refine.rounds > 0) row.align_seconds += run.refinement.seconds;
   if (pose == "sicp" && c.has_reference_pose) {
     row.pose_rotation_deg = RotationAngleDeg(start.rotation, c.reference_pose.rotation);
     row.pose_scale_ratio = start.scale / c.reference_pose.scale;
