@@ -116,7 +116,8 @@ int RunAlign(const std::vector<std::string>& positional) {
     WriteMesh(FLAGS_out_mesh, MovedTemplate(template_mesh, result.scan_from_template));
   }
   if (FLAGS_report) {
-    WriteRunWithReport(run_dir, template_mesh, scan, result, nullptr, SetFlags(), report_options);
+    WriteRunWithReport(run_dir, template_mesh, scan, result, nullptr, nlohmann::json(), SetFlags(),
+                       report_options);
     std::cout << "report: " << (std::filesystem::path(run_dir) / "report" / "index.html").string()
               << "\n";
   }

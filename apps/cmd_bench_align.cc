@@ -13,6 +13,11 @@
 //                   truth is the scanner's (the expressions share the neutral's head frame).
 //   simpop          scan-mesh of MeshMonk's simulated faces, MeshMonk's Template (mm); truth by
 //                   least squares over the vertices.
+//   head            whole heads of other people (synth/head_case.h: ict-head identities, an
+//                   anisotropic scale, a third with expressions, yaw and pitch up to 20 deg, roll
+//                   up to 10, units mm/cm/m), the ICT neutral as template; truth by least squares
+//                   over the template's vertices. Also scored by the pose penalty: the fit's mean
+//                   vertex error from the configuration's pose minus the same fit's from the truth.
 // Success: rotation error < 2 deg, scale error < 2 %, error of the template's centroid < 2 % of
 // the face width (x extent of the template), all against the truth above.
 
@@ -37,24 +42,27 @@
 
 #include "apps/command.h"
 #include "apps/flags_common.h"
+#include "apps/flags_fit.h"
 #include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/pipeline/align.h"
 #include "facefit/pipeline/fit.h"
 #include "facefit/pipeline/pose_refine.h"
+#include "facefit/pipeline/verdict.h"
 #include "facefit/synth/face_model.h"
+#include "facefit/synth/head_case.h"
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/errors.h"
 #include "solvers/closed_form/umeyama.h"
 
 DEFINE_int32(bench_align_per_set, 16, "Cases per case set (>= 1).");
-DEFINE_string(bench_align_sets, "synth_mean,synth_identity,ict,simpop",
-              "Comma-separated case sets. Options are: synth_mean|synth_identity|ict|simpop "
-              "(ict and simpop need the shared data folder).");
+DEFINE_string(bench_align_sets, "synth_mean,synth_identity,ict,simpop,head",
+              "Comma-separated case sets. Options are: synth_mean|synth_identity|ict|simpop|head "
+              "(ict, simpop and head need the shared data folder).");
 DEFINE_string(bench_align_configs, "all",
               "Comma-separated configurations to score, or 'all'. Options are: default|ceres|"
               "point_to_point|loss_none|loss_cauchy|loss_soft_l1|loss_arctan|loss_tukey|"
-              "no_symmetric|centroid_start|refine_by_fit|paper|plain_icp.");
+              "no_symmetric|no_mirror|centroid_start|refine_by_fit|paper|plain_icp.");
 DEFINE_bool(bench_align_identifiability, false,
             "Also print, for every synth_identity and simpop case, how far the surface determines "
             "the least-squares truth: the stretches of the best affine map, SICP on the scan and "
@@ -143,6 +151,10 @@ std::vector<Config> AllConfigs() {
   options.symmetric = false;
   configs.push_back({"no_symmetric", "default without scan-to-template pairs", options});
   options = defaults;
+  options.mirror = false;
+  configs.push_back({"no_mirror", "default without the mirror-plane step", options});
+
+  options = defaults;
   options.init = SicpInit::kCentroid;
   configs.push_back({"centroid_start", "default refinement from eq. 3's start", options});
   configs.push_back({"refine_by_fit", "default, then 2 rounds of probe fit + similarity (pose_refine.h)",
@@ -161,6 +173,8 @@ struct BenchCase {
   Mesh scan;
   Mesh true_face;  // The true face alone, template topology, scan frame.
   Sim3 truth;      // scan_from_template.
+  double mm_per_unit = 1.0;  // Of the scan.
+  std::string description;   // What the case is (head cases).
 };
 
 struct Outcome {
@@ -168,7 +182,24 @@ struct Outcome {
   double cpu_seconds = 0.0;  // Process CPU time of the Align call (all threads).
   double index_seconds = 0.0, search_seconds = 0.0;  // Parts of `seconds`.
   bool success = false;
+  // Head cases: mean vertex error (mm) of the default fit from this pose, and that minus the
+  // same fit's from the truth (the pose penalty); NaN elsewhere.
+  double fit_error_mm = NAN, pose_penalty_mm = NAN;
+  FitVerdict verdict;  // Of the fit from this pose (head cases).
 };
+
+// Mean vertex error (mm) against the true face of the fit (the fit flags' options) from `pose`,
+// and the fit's verdict when `verdict` is given.
+double FitErrorMm(const BenchCase& c, const Sim3& pose, const ShellFitOptions& options,
+                  const std::string& alignment_warning = "", FitVerdict* verdict = nullptr) {
+  const FitResult fit = Fit(*c.template_mesh, c.scan, pose, options);
+  if (verdict != nullptr) {
+    const VerdictOptions verdict_options;
+    const VerdictTemplate judged = MakeVerdictTemplate(*c.template_mesh, verdict_options);
+    *verdict = JudgeFit(*c.template_mesh, judged, pose, fit, alignment_warning, verdict_options);
+  }
+  return (fit.fitted.positions - c.true_face.positions).rowwise().norm().mean() * c.mm_per_unit;
+}
 
 Outcome Score(const BenchCase& c, const AlignResult& result) {
   const Mesh& tmpl = *c.template_mesh;
@@ -223,6 +254,15 @@ class CaseSource {
         }
         std::sort(names.begin(), names.end());
         ict_faces_ = names;
+      } else if (set == "head") {
+        if (data_dir.empty()) {
+          std::cout << "note: no shared data folder, set head skipped\n";
+          continue;
+        }
+        if (ict_template_.num_vertices() == 0) {
+          ict_template_ = ReadMesh(data_dir + "/ict-face/neutral.obj");
+        }
+        head_model_ = std::make_unique<HeadModel>(ReadHeadModel(data_dir + "/ict-head"));
       } else if (set == "simpop") {
         if (data_dir.empty()) {
           std::cout << "note: no shared data folder, set simpop skipped\n";
@@ -236,7 +276,7 @@ class CaseSource {
           simpop_faces_.push_back(name.str());
         }
       } else {
-        ThrowExpected("--bench_align_sets", "names among synth_mean|synth_identity|ict|simpop",
+        ThrowExpected("--bench_align_sets", "names among synth_mean|synth_identity|ict|simpop|head",
                       "'" + set + "'");
       }
       sets_.push_back(set);
@@ -259,7 +299,15 @@ class CaseSource {
     BenchCase c;
     c.set = set;
     ScanCase scan_case;
-    if (set == "synth_mean" || set == "synth_identity") {
+    if (set == "head") {
+      HeadCase head = MakeHeadCase(*head_model_, ict_template_, seed);
+      scan_case = std::move(head.scan_case);
+      c.template_mesh = &ict_template_;
+      c.name = set + "/" + std::to_string(i);
+      c.description = head.description;
+      options.unit = scan_case.unit;  // What the head case drew, for mm_per_unit below.
+      options.scale_ratio = 1.0;
+    } else if (set == "synth_mean" || set == "synth_identity") {
       SynthFaceOptions face;
       face.mean_identity = set == "synth_mean";
       if (face.mean_identity) {
@@ -286,9 +334,10 @@ class CaseSource {
     c.truth = set == "synth_mean" || set == "ict"
                   ? scan_case.scan_from_template
                   : VertexProcrustes(*c.template_mesh, scan_case.ground_truth.positions);
-    // Keep only what alignment reads.
+    // Keep only what alignment and fit read.
     c.scan.positions = std::move(scan_case.scan.positions);
     c.scan.triangles = std::move(scan_case.scan.triangles);
+    c.mm_per_unit = 1.0 / options.ScanUnitsPerMm();
     c.true_face.positions = std::move(scan_case.ground_truth.positions);
     c.true_face.triangles = std::move(scan_case.ground_truth.triangles);
     return c;
@@ -299,6 +348,7 @@ class CaseSource {
   std::uint64_t seed_;
   std::vector<std::string> sets_;
   std::unique_ptr<FaceModel> model_;
+  std::unique_ptr<HeadModel> head_model_;
   Mesh synth_template_, ict_template_, simpop_template_;
   std::vector<std::string> ict_faces_, simpop_faces_;
 };
@@ -452,6 +502,56 @@ void DemoFace(const std::string& data_dir, const std::vector<Config>& configs) {
   }
 }
 
+// The head set's table: what each configuration's pose costs the fit.
+void PrintPosePenalty(const std::vector<Config>& configs,
+                      const std::vector<std::vector<Outcome>>& outcomes,
+                      const std::vector<std::string>& case_sets,
+                      const std::vector<double>& scan_vertices,
+                      const std::vector<double>& truth_fit_errors) {
+  std::vector<double> truth_errors, vertices;
+  for (size_t i = 0; i < case_sets.size(); ++i) {
+    if (case_sets[i] != "head") continue;
+    truth_errors.push_back(truth_fit_errors[i]);
+    vertices.push_back(scan_vertices[i]);
+  }
+  if (truth_errors.empty()) return;
+  std::cout << "\nWhole heads (" << truth_errors.size() << " cases, scans of "
+            << Fixed(Median(vertices) / 1000.0, 0)
+            << "k vertices, median): the fit (the fit flags' options) from each configuration's "
+               "pose. Pose penalty = its mean vertex error minus the same fit's from the true "
+               "similarity ("
+            << Fixed(Median(truth_errors), 3) << " mm median, "
+            << Fixed(*std::max_element(truth_errors.begin(), truth_errors.end()), 3)
+            << " mm worst).\n\n| config | pose penalty median (mm) | worst (mm) | cases over 1 mm "
+               "| fit error median (mm) | worst (mm) | rotation median (deg) | worst (deg) | cases "
+               "under 2 deg | align median (s) | verdict suspect: penalty over 1 mm | verdict "
+               "suspect: the others |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (size_t k = 0; k < configs.size(); ++k) {
+    std::vector<double> penalty, error, rotation, seconds;
+    int over_1mm = 0, under_2deg = 0, flagged_bad = 0, flagged_good = 0;
+    for (size_t i = 0; i < case_sets.size(); ++i) {
+      if (case_sets[i] != "head") continue;
+      const Outcome& o = outcomes[k][i];
+      penalty.push_back(o.pose_penalty_mm);
+      error.push_back(o.fit_error_mm);
+      rotation.push_back(o.rotation_deg);
+      seconds.push_back(o.seconds);
+      over_1mm += o.pose_penalty_mm > 1.0;
+      under_2deg += o.rotation_deg < 2.0;
+      (o.pose_penalty_mm > 1.0 ? flagged_bad : flagged_good) += !o.verdict.ok;
+    }
+    std::cout << "| " << configs[k].name << " | " << Fixed(Median(penalty), 3) << " | "
+              << Fixed(*std::max_element(penalty.begin(), penalty.end()), 3) << " | " << over_1mm
+              << " | " << Fixed(Median(error), 3) << " | "
+              << Fixed(*std::max_element(error.begin(), error.end()), 3) << " | "
+              << Fixed(Median(rotation), 2) << " | "
+              << Fixed(*std::max_element(rotation.begin(), rotation.end()), 2) << " | "
+              << under_2deg << "/" << penalty.size() << " | " << Fixed(Median(seconds), 3) << " | "
+              << flagged_bad << "/" << over_1mm << " | " << flagged_good << "/"
+              << penalty.size() - over_1mm << " |\n";
+  }
+}
+
 int RunBenchAlign(const std::vector<std::string>& positional) {
   if (!positional.empty()) {
     ThrowExpected("facefit bench-align", "no positional arguments", "'" + positional[0] + "'");
@@ -484,6 +584,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   std::vector<IdentifiabilityRow> identifiability;
   std::vector<std::string> case_sets;
   std::vector<double> scan_vertices;
+  std::vector<double> truth_fit_errors;  // Per case; NaN but for head cases.
+  const ShellFitOptions fit_options = ShellFitOptionsFromFlags();
   const auto begin = std::chrono::steady_clock::now();
   double generation_seconds = 0.0;
   for (int index = 0; index < source.size(); ++index) {
@@ -492,15 +594,37 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     generation_seconds += Seconds(generation_begin);
     case_sets.push_back(c.set);
     scan_vertices.push_back(c.scan.num_vertices());
+    const bool penalty = c.set == "head";
+    const double truth_fit_error = penalty ? FitErrorMm(c, c.truth, fit_options) : NAN;
+
     for (size_t k = 0; k < configs.size(); ++k) {
       const std::clock_t cpu_begin = std::clock();
-      Outcome outcome = Score(c, AlignWith(configs[k], *c.template_mesh, c.scan));
+      const AlignResult aligned = AlignWith(configs[k], *c.template_mesh, c.scan);
+      Outcome outcome = Score(c, aligned);
       outcome.cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
+      if (penalty) {
+        outcome.fit_error_mm = FitErrorMm(c, aligned.scan_from_template, fit_options,
+                                          aligned.warning, &outcome.verdict);
+        outcome.pose_penalty_mm = outcome.fit_error_mm - truth_fit_error;
+      }
       outcomes[k].push_back(outcome);
+      const Eigen::AngleAxisd error(c.truth.rotation.transpose() * aligned.scan_from_template.rotation);
       VLOG(1) << c.name << " " << configs[k].name << ": rotation " << outcome.rotation_deg
-              << " deg, scale " << outcome.scale << ", translation " << outcome.translation
-              << ", " << outcome.seconds << " s" << (outcome.success ? "" : "  FAIL");
+              << " deg about template axis " << error.axis().transpose() << ", scale " << SignedScalePercent(aligned.scan_from_template, c.truth) << " %, translation " << outcome.translation
+              << ", " << outcome.seconds << " s" << (outcome.success ? "" : "  FAIL")
+              << (penalty ? ", fit error " + Fixed(outcome.fit_error_mm, 3) + " mm (from the truth " +
+                                Fixed(truth_fit_error, 3) + "), " + c.description
+                          : std::string());
+      if (penalty) {
+        const FitVerdict& v = outcome.verdict;
+        VLOG(1) << c.name << " verdict " << (v.ok ? "ok" : "suspect") << " penalty "
+                << outcome.pose_penalty_mm << " accepted " << v.accepted_fraction << " rms "
+                << v.rms << " core " << v.core_coverage << " asym " << v.asymmetry << " drift "
+                << v.pose_drift << " deform " << v.deformation << " drot "
+                << v.drift_rotation_deg << " dscale " << v.drift_scale;
+      }
     }
+    truth_fit_errors.push_back(truth_fit_error);
     const std::clock_t cpu_begin = std::clock();
     const AlignResult true_face_alone = Align(*c.template_mesh, c.true_face, SicpOptions());
     reference.push_back(Score(c, true_face_alone));
@@ -513,7 +637,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   std::cout << "facefit bench-align: " << source.size() << " cases (" << FLAGS_bench_align_per_set
             << " per set), scans " << Fixed(Median(scan_vertices) / 1000.0, 0)
             << "k vertices (median), units mm/cm/m, template/scan scale 1e-3..1e3, heads turned "
-               "up to 30 deg, scalp+hair+ears+neck+shoulders, holes, noise. Success: rotation < "
+               "up to 30 deg, scalp+hair+ears+neck+shoulders (head set: the head's own, turned by yaw/pitch "
+               "up to 20 and roll up to 10 deg), holes, noise. Success: rotation < "
                "2 deg, scale < 2 %, centroid < 2 % of face width. Cases generated in "
             << Fixed(generation_seconds, 1) << " s; total " << Fixed(Seconds(begin), 1) << " s.\n\n";
   std::cout << "| config | ";
@@ -577,6 +702,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
               << identifiability.size() << ".\n";
   }
 
+  PrintPosePenalty(configs, outcomes, case_sets, scan_vertices, truth_fit_errors);
+
   // Speed on the ICT set: the 9.4k-vertex ICT template on ~100k-vertex scans.
   for (size_t k = 0; k < configs.size(); ++k) {
     if (configs[k].name != "default") continue;
@@ -610,6 +737,6 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
 
 FACEFIT_REGISTER_COMMAND("bench-align", "Success rate, error and time of the automatic alignment per configuration",
                          "[--bench_align_per_set=N] [--bench_align_sets=...] [--bench_align_configs=...]",
-                         {"cmd_bench_align.cc", "seed"}, RunBenchAlign);
+                         {"cmd_bench_align.cc", "flags_fit.cc", "seed"}, RunBenchAlign);
 
 }  // namespace facefit::app

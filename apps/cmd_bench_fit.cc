@@ -15,6 +15,12 @@
 //             about 100 mm behind it), so the landmark error is measured after the best rigid
 //             motion between the two landmark sets, which absorbs 6 of their 15 coordinates: a
 //             lower bound on the true landmark error.
+//   head      Whole heads of other people (synth/head_case.h from the shared ict-head folder:
+//             identities, anisotropic scale, a third with expressions, yaw/pitch up to 20 deg,
+//             roll up to 10, units mm/cm/m) fitted with ICT's neutral.obj; the truth is the
+//             head's first 9409 vertices, the exact pose their least-squares similarity; the 68
+//             landmarks of landmarks68.txt. The summary adds the pose penalty: the mean error
+//             from SICP's pose minus that from the exact pose, per case.
 //   speed     Align + fit of a ~100k-point scan with the 9.4k-vertex ICT template, closed form
 //             and Ceres, time per stage and peak memory.
 // The "exact" pose of the mesh sets is the case's true scan_from_face composed with the
@@ -32,6 +38,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -46,15 +53,18 @@
 #include "facefit/io/read_mesh.h"
 #include "facefit/pipeline/align.h"
 #include "facefit/pipeline/fit.h"
+#include "facefit/pipeline/verdict.h"
+#include "facefit/synth/head_case.h"
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
 #include "solvers/closed_form/umeyama.h"
 
 DEFINE_string(bench_fit_sets, "synth,meshmonk,ict,demoface,speed",
-              "Comma-separated benchmark sets. Options are: synth|meshmonk|ict|demoface|speed.");
+              "Comma-separated benchmark sets. Options are: synth|meshmonk|ict|head|demoface|"
+              "speed (head: whole heads from the shared ict-head folder).");
 DEFINE_int32(bench_fit_cases, 3,
-             "Cases per accuracy set (synth seeds, SIMPOP faces, ICT expressions), 1..57.");
+             "Cases per accuracy set (synth seeds, SIMPOP faces, ICT expressions, heads), 1..57.");
 DEFINE_string(bench_fit_poses, "exact,sicp",
               "Comma-separated starting poses. Options are: exact|sicp (exact: the true pose; "
               "demoface uses the landmark similarity).");
@@ -164,6 +174,7 @@ struct Row {
   double rms_mm = 0.0, accepted = 0.0, align_seconds = 0.0, fit_seconds = 0.0;
   double face_width_mm = 0.0;
   double pose_rotation_deg = NAN, pose_translation_mm = NAN, pose_scale_ratio = NAN;
+  std::string verdict;  // The fit's verdict (pipeline/verdict.h): "ok" or "suspect".
 };
 
 Sim3 LeastSquaresSimilarity(const Points& from, const Points& to) {
@@ -281,6 +292,13 @@ std::vector<BenchCase> MeshMonkCases(int count) {
   return cases;
 }
 
+// Template vertices as landmarks, their truth the case's true positions of those vertices.
+void SetVertexLandmarks(const std::vector<int>& vertices, BenchCase* c) {
+  c->landmarks = VertexLandmarks(c->template_mesh->triangles, vertices);
+  c->landmark_truth.resize(vertices.size(), 3);
+  for (size_t l = 0; l < vertices.size(); ++l) c->landmark_truth.row(l) = c->truth.row(vertices[l]);
+}
+
 std::vector<BenchCase> IctCases(int count) {
   auto template_mesh = std::make_shared<const Mesh>(ReadMesh(DataPath("ict-face/neutral.obj")));
   const std::vector<int> landmark_vertices =
@@ -291,11 +309,31 @@ std::vector<BenchCase> IctCases(int count) {
   for (int k = 0; k < std::min<int>(count, names.size()); ++k) {
     const Mesh face = ReadMesh(DataPath("ict-face/expressions/" + names[k] + ".obj"));
     BenchCase c = MeshCase("ict", names[k], template_mesh, face, 200 + k);
-    c.landmarks = VertexLandmarks(template_mesh->triangles, landmark_vertices);
-    c.landmark_truth.resize(landmark_vertices.size(), 3);
-    for (size_t l = 0; l < landmark_vertices.size(); ++l) {
-      c.landmark_truth.row(l) = c.truth.row(landmark_vertices[l]);
-    }
+    SetVertexLandmarks(landmark_vertices, &c);
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
+std::vector<BenchCase> HeadCases(int count) {
+  auto template_mesh = std::make_shared<const Mesh>(ReadMesh(DataPath("ict-face/neutral.obj")));
+  const HeadModel model = ReadHeadModel(DataPath("ict-head"));
+  const std::vector<int> landmark_vertices =
+      ReadVertexIndexList(DataPath("ict-face/landmarks68.txt"));
+  std::vector<BenchCase> cases;
+  for (int k = 0; k < count; ++k) {
+    const HeadCase head = MakeHeadCase(model, *template_mesh, 300 + k);
+    BenchCase c;
+    c.set = "head";
+    c.name = "head_" + std::to_string(k);
+    c.template_mesh = template_mesh;
+    c.scan = head.scan_case.scan;
+    c.mm_per_unit = head.scan_case.unit == "mm" ? 1.0 : head.scan_case.unit == "cm" ? 10.0 : 1000.0;
+    c.truth = head.scan_case.ground_truth.positions;
+    c.visible = head.scan_case.ground_truth_visible;
+    c.reference_pose = LeastSquaresSimilarity(template_mesh->positions, c.truth);
+    c.face_width_mm = FaceWidthMm(c.truth, c.reference_pose, c.mm_per_unit);
+    SetVertexLandmarks(landmark_vertices, &c);
     cases.push_back(std::move(c));
   }
   return cases;
@@ -333,10 +371,12 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
   Sim3 start = c.reference_pose;
   // Only SICP's pose is refined; the reference pose is the truth.
   PoseRefineOptions refine;
+  std::string alignment_warning;
   if (pose == "sicp") {
     const AlignResult align = Align(*c.template_mesh, c.scan, sicp_options);
     start = align.scan_from_template;
     row.align_seconds = align.seconds;
+    alignment_warning = align.warning;
     refine = PoseRefineOptionsFromFlags();
   }
   const RefinedFitResult run = RefineAndFit(*c.template_mesh, c.scan, start, options, refine);
@@ -352,6 +392,12 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
   }
   const FitResult& fit = run.fit;
   row.fit_seconds = fit.seconds;
+  const VerdictOptions verdict_options;
+  row.verdict = JudgeFit(*c.template_mesh, MakeVerdictTemplate(*c.template_mesh, verdict_options),
+                         start, fit, alignment_warning, verdict_options)
+                    .ok
+                    ? "ok"
+                    : "suspect";
   row.rms_mm = fit.rms * c.mm_per_unit;
   row.accepted = fit.accepted_fraction;
   if (c.truth.rows() > 0) {
@@ -398,7 +444,8 @@ nlohmann::json RowToJson(const Row& r) {
           {"fit_seconds", r.fit_seconds},
           {"pose_rotation_error_deg", number(r.pose_rotation_deg)},
           {"pose_translation_error_mm", number(r.pose_translation_mm)},
-          {"pose_scale_ratio", number(r.pose_scale_ratio)}};
+          {"pose_scale_ratio", number(r.pose_scale_ratio)},
+          {"verdict", r.verdict}};
 }
 
 void PrintRowHeader() {
@@ -408,20 +455,20 @@ void PrintRowHeader() {
       "landmark error (mm); rms = fitted-to-scan RMS of the accepted pairs (mm); acc%% = accepted "
       "pairs; rot/trans/scale = SICP pose error against the true pose (deg, mm at the template "
       "centroid, scale ratio)\n");
-  std::printf("%-9s %-14s %-6s %-11s %-11s %7s %7s %7s %7s %7s %7s %8s %6s %7s %7s %6s %7s %7s\n",
+  std::printf("%-9s %-14s %-6s %-11s %-11s %7s %7s %7s %7s %7s %7s %8s %6s %7s %7s %6s %7s %7s %s\n",
               "set", "case", "pose", "energy", "solver", "mean", "median", "p95", "vis", "%width",
-              "lmk", "rms", "acc%", "align_s", "fit_s", "rot", "trans", "scale");
+              "lmk", "rms", "acc%", "align_s", "fit_s", "rot", "trans", "scale", "verdict");
 }
 
 void PrintRow(const Row& r) {
   const double width_pct = r.face_width_mm > 0.0 ? 100.0 * r.all.mean / r.face_width_mm : NAN;
   std::printf(
       "%-9s %-14s %-6s %-11s %-11s %7.3f %7.3f %7.3f %7.3f %7.3f %7.3f %8.4f %6.1f %7.2f "
-      "%7.2f %6.2f %7.2f %7.4f\n",
+      "%7.2f %6.2f %7.2f %7.4f %s\n",
       r.set.c_str(), r.name.c_str(), r.pose.c_str(), r.energy.c_str(), r.solver.c_str(), r.all.mean,
       r.all.median, r.all.p95, r.visible.mean, width_pct, r.landmark_mean, r.rms_mm,
       100.0 * r.accepted, r.align_seconds, r.fit_seconds, r.pose_rotation_deg,
-      r.pose_translation_mm, r.pose_scale_ratio);
+      r.pose_translation_mm, r.pose_scale_ratio, r.verdict.c_str());
 }
 
 // Means over the cases of one (set, pose, energy, solver).
@@ -462,6 +509,29 @@ void PrintSummary(const std::vector<Row>& rows) {
                 sum.all.mean / n, sum.all.median / n, sum.all.p95 / n, sum.visible.mean / n,
                 width_n > 0 ? width / width_n : NAN, lmk_n > 0 ? lmk / lmk_n : NAN, sum.rms_mm / n,
                 sum.fit_seconds / n);
+  }
+}
+
+// Per set, energy and solver with both poses: the pose penalty per case (error from SICP's pose
+// minus from the exact one), median and worst.
+void PrintPosePenalty(const std::vector<Row>& rows) {
+  std::map<std::string, std::vector<double>> penalties;
+  for (const Row& sicp : rows) {
+    if (sicp.pose != "sicp") continue;
+    for (const Row& exact : rows) {
+      if (exact.pose == "exact" && exact.set == sicp.set && exact.name == sicp.name &&
+          exact.energy == sicp.energy && exact.solver == sicp.solver) {
+        penalties[sicp.set + " " + sicp.energy + " " + sicp.solver].push_back(sicp.all.mean -
+                                                                              exact.all.mean);
+      }
+    }
+  }
+  if (penalties.empty()) return;
+  std::printf("\npose penalty (mean error from SICP's pose minus from the exact pose, mm)\n");
+  for (auto& [key, values] : penalties) {
+    std::sort(values.begin(), values.end());
+    std::printf("%-34s cases %3zu  median %7.3f  worst %7.3f\n", key.c_str(), values.size(),
+                values[values.size() / 2], values.back());
   }
 }
 
@@ -525,7 +595,7 @@ int RunBenchFit(const std::vector<std::string>& positional) {
                   std::to_string(FLAGS_bench_fit_ceres_cases));
   }
   const auto sets = SplitList(FLAGS_bench_fit_sets, "--bench_fit_sets",
-                              {"synth", "meshmonk", "ict", "demoface", "speed"});
+                              {"synth", "meshmonk", "ict", "head", "demoface", "speed"});
   const auto poses = SplitList(FLAGS_bench_fit_poses, "--bench_fit_poses", {"exact", "sicp"});
   const auto energies =
       SplitList(FLAGS_bench_fit_energies, "--bench_fit_energies", {"paper", "variational"});
@@ -550,6 +620,7 @@ int RunBenchFit(const std::vector<std::string>& positional) {
     if (set == "synth") cases = SynthCases(FLAGS_bench_fit_cases);
     if (set == "meshmonk") cases = MeshMonkCases(FLAGS_bench_fit_cases);
     if (set == "ict") cases = IctCases(FLAGS_bench_fit_cases);
+    if (set == "head") cases = HeadCases(FLAGS_bench_fit_cases);
     if (set == "demoface") cases.push_back(DemoFaceCase());
     if (!header) PrintRowHeader(), header = true;
     for (size_t k = 0; k < cases.size(); ++k) {
@@ -571,7 +642,10 @@ int RunBenchFit(const std::vector<std::string>& positional) {
       }
     }
   }
-  if (!rows.empty()) PrintSummary(rows);
+  if (!rows.empty()) {
+    PrintSummary(rows);
+    PrintPosePenalty(rows);
+  }
   if (std::find(sets.begin(), sets.end(), "speed") != sets.end()) {
     out["speed"] = RunSpeed(base, sicp_options, solvers);
   }

@@ -77,7 +77,9 @@ RunSummary AlignFitReport(const std::string& run_dir, const Mesh& template_mesh,
 
   const auto start = std::chrono::steady_clock::now();
   const RunSummary summary =
-      WriteRunWithReport(run_dir, template_mesh, scan, align, &fit, flags, report_options);
+      WriteRunWithReport(run_dir, template_mesh, scan, align, &fit,
+                         VerdictJson(template_mesh, align, fit, /*print=*/true), flags,
+                         report_options);
   std::cout << "  report " << Seconds(SecondsSince(start)) << std::endl;
   return summary;
 }

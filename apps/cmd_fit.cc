@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "apps/flags_report.h"
 #include "apps/flags_sicp.h"
 #include "apps/run_report.h"
+#include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/io/transform_json.h"
 #include "facefit/pipeline/align.h"
@@ -32,6 +34,14 @@
 DEFINE_string(transform, "",
               "scan_from_template as JSON (scale, rotation, translation; io/transform_json.h). "
               "When given, the alignment is skipped and this pose is used.");
+DEFINE_string(scan_landmarks, "",
+              "Landmarks of the scan (scan frame and units): .bnd (BU-3DFE/BU-4DFE 'index x y "
+              "z' lines) or .csv ('x,y,z' lines). With --template_landmarks: their similarity "
+              "starts the alignment (no start search) and they pull the fit as soft constraints "
+              "(--landmark_weight). Optional.");
+DEFINE_string(template_landmarks, "",
+              "The template's vertex indices (0-based, one per line, '#' comments; e.g. "
+              "ict-face/landmarks68.txt), one per row of --scan_landmarks, in the same order.");
 DEFINE_string(out_metrics, "",
               "Metrics JSON: per stage ks, kb, kc, RMS of the accepted pairs, accepted fraction, "
               "energy, seconds; totals; solver and energy used; the alignment. Optional.");
@@ -101,6 +111,13 @@ int RunFit(const std::vector<std::string>& positional) {
   if (FLAGS_out_mesh.empty()) ThrowExpected("--out_mesh", "an output mesh path", "nothing");
   std::vector<std::string> inputs = {FLAGS_template, FLAGS_scan};
   if (!FLAGS_transform.empty()) inputs.push_back(FLAGS_transform);
+  if (FLAGS_scan_landmarks.empty() != FLAGS_template_landmarks.empty()) {
+    ThrowExpected("--scan_landmarks / --template_landmarks", "both or neither",
+                  FLAGS_scan_landmarks.empty() ? "only --template_landmarks" : "only --scan_landmarks");
+  }
+  for (const std::string* path : {&FLAGS_scan_landmarks, &FLAGS_template_landmarks}) {
+    if (!path->empty()) inputs.push_back(*path);
+  }
   CheckOutputIsNotInput(FLAGS_out_mesh, inputs);
   if (!FLAGS_out_metrics.empty()) CheckOutputIsNotInput(FLAGS_out_metrics, inputs);
   MeshFormatOf(FLAGS_out_mesh);  // Refuse an unknown output extension before the work.
@@ -116,6 +133,22 @@ int RunFit(const std::vector<std::string>& positional) {
 
   const Mesh template_mesh = ReadMesh(FLAGS_template);
   const Mesh scan = ReadMesh(FLAGS_scan);
+  std::unique_ptr<Sim3> landmark_start;
+  if (!FLAGS_scan_landmarks.empty()) {
+    fit_options.landmark_vertices = ReadVertexIndexList(FLAGS_template_landmarks);
+    fit_options.landmark_positions = ReadLandmarkPositions(FLAGS_scan_landmarks);
+    if (fit_options.landmark_positions.rows() !=
+        static_cast<Eigen::Index>(fit_options.landmark_vertices.size())) {
+      ThrowExpected(FLAGS_scan_landmarks,
+                    "one landmark per vertex of " + FLAGS_template_landmarks + " (" +
+                        std::to_string(fit_options.landmark_vertices.size()) + ")",
+                    std::to_string(fit_options.landmark_positions.rows()) + " landmarks");
+    }
+    CheckIndicesInRange(fit_options.landmark_vertices, template_mesh.num_vertices(),
+                        FLAGS_template_landmarks);
+    landmark_start = std::make_unique<Sim3>(LandmarkStart(
+        template_mesh, fit_options.landmark_vertices, fit_options.landmark_positions));
+  }
   std::printf("facefit fit: template %s (%d vertices), scan %s (%d vertices)\n",
               FLAGS_template.c_str(), template_mesh.num_vertices(), FLAGS_scan.c_str(),
               scan.num_vertices());
@@ -132,10 +165,10 @@ int RunFit(const std::vector<std::string>& positional) {
     std::printf("alignment: from %s (scale %.6g)\n", FLAGS_transform.c_str(),
                 scan_from_template.scale);
   } else {
-    align = Align(template_mesh, scan, sicp_options);
+    align = Align(template_mesh, scan, sicp_options, landmark_start.get());
     scan_from_template = align.scan_from_template;
     alignment = AlignResultToJson(align);
-    alignment["source"] = "sicp";
+    alignment["source"] = landmark_start != nullptr ? "sicp from the landmarks' similarity" : "sicp";
     std::printf("alignment: SICP, %d iterations, rms %.4g, scale %.6g, %.3f s%s\n",
                 align.iterations, align.rms_history.empty() ? 0.0 : align.rms_history.back(),
                 scan_from_template.scale, align.seconds, align.converged ? "" : " (not converged)");
@@ -158,6 +191,7 @@ int RunFit(const std::vector<std::string>& positional) {
 
   const FitResult& fit = run.fit;
   PrintReport(fit);
+  const nlohmann::json verdict = VerdictJson(template_mesh, align, fit, /*print=*/true);
 
   WriteMesh(FLAGS_out_mesh, fit.fitted);
   std::printf("wrote %s", FLAGS_out_mesh.c_str());
@@ -172,6 +206,13 @@ int RunFit(const std::vector<std::string>& positional) {
     metrics["template_vertices"] = template_mesh.num_vertices();
     metrics["scan_vertices"] = scan.num_vertices();
     metrics["alignment"] = alignment;
+    metrics["verdict"] = verdict;
+    if (!fit_options.landmark_vertices.empty()) {
+      metrics["landmarks"] = {{"scan", FLAGS_scan_landmarks},
+                              {"template", FLAGS_template_landmarks},
+                              {"count", fit_options.landmark_vertices.size()},
+                              {"weight", fit_options.landmark_weight}};
+    }
     metrics["normalization"] = ShellNormalizationName(fit_options.operators.normalization);
     metrics["factorizations"] = fit.shell_system->num_factorizations();
     metrics["factor_updates"] = fit.shell_system->num_updates();
@@ -182,7 +223,8 @@ int RunFit(const std::vector<std::string>& positional) {
   }
   std::printf("\n");
   if (FLAGS_report) {
-    WriteRunWithReport(run_dir, template_mesh, scan, align, &fit, SetFlags(), report_options);
+    WriteRunWithReport(run_dir, template_mesh, scan, align, &fit, verdict, SetFlags(),
+                       report_options);
     std::printf("report: %s\n",
                 (std::filesystem::path(run_dir) / "report" / "index.html").string().c_str());
   }

@@ -65,6 +65,9 @@ DEFINE_double(fit_loss_scale, 0.01,
               "Where --fit_loss bends, as a fraction of the template size (> 0).");
 DEFINE_int32(irls_iterations, 3,
              "Closed form with a robust --fit_loss: reweighted solves per fit iteration (>= 1).");
+DEFINE_double(landmark_weight, 10.0,
+              "Weight of each landmark (fit --scan_landmarks) relative to one accepted "
+              "closest-point pair (>= 0).");
 DEFINE_int32(refine_pose_rounds, 0,
              "Re-estimate the alignment from probe fits before the fit (pipeline/pose_refine.h): "
              "rounds in [0, 20]; 0 fits from the alignment as it is.");
@@ -122,6 +125,7 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   options.loss = FLAGS_fit_loss;
   options.loss_scale = FLAGS_fit_loss_scale;
   options.irls_iterations = FLAGS_irls_iterations;
+  options.landmark_weight = FLAGS_landmark_weight;
   options.ceres.linear_solver =
       ParseCeresLinearSolver(FLAGS_ceres_linear_solver, "--ceres_linear_solver");
   options.ceres.trust_region =

@@ -27,6 +27,7 @@ DECLARE_double(fit_max_distance_median);
 DECLARE_string(fit_loss);
 DECLARE_double(fit_loss_scale);
 DECLARE_int32(irls_iterations);
+DECLARE_double(landmark_weight);
 DECLARE_int32(refine_pose_rounds);
 DECLARE_int32(refine_pose_probe_stages);
 DECLARE_string(ceres_linear_solver);

@@ -42,6 +42,10 @@ DEFINE_double(reject_distance, 0.1,
               "of the template; >= 0, 0 disables).");
 DEFINE_bool(symmetric, true,
             "Also pair scan points near the template with their closest template point.");
+DEFINE_bool(mirror, true,
+            "Keep the face's bilateral symmetry: after SICP, fit the scan's mirror plane around "
+            "the aligned template, turn the template's plane onto it and go on with steps that "
+            "keep it (true|false; needs --symmetric, closed_form, point_to_plane).");
 DEFINE_int32(sample, 1000,
              "Template vertices per SICP iteration (and scan points for --symmetric), drawn once "
              "with --seed; 0 = all (>= 0).");
@@ -95,6 +99,7 @@ SicpOptions SicpOptionsFromFlags() {
   options.reject_boundary = FLAGS_reject_boundary;
   options.reject_distance = FLAGS_reject_distance;
   options.symmetric = FLAGS_symmetric;
+  options.mirror = FLAGS_mirror;
   options.sample = FLAGS_sample;
   options.seed = FLAGS_seed;
   try {

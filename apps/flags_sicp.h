@@ -18,6 +18,7 @@ DECLARE_double(reject_normal_angle_deg);
 DECLARE_bool(reject_boundary);
 DECLARE_double(reject_distance);
 DECLARE_bool(symmetric);
+DECLARE_bool(mirror);
 DECLARE_int32(sample);
 
 namespace facefit::app {

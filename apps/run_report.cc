@@ -3,10 +3,12 @@
 
 #include <gflags/gflags.h>
 
+#include <cstdio>
 #include <filesystem>
 
 #include "facefit/io/read_mesh.h"
 #include "facefit/pipeline/figures.h"
+#include "facefit/pipeline/verdict.h"
 #include "facefit/util/atomic_file.h"
 
 namespace facefit::app {
@@ -25,12 +27,13 @@ std::vector<std::pair<std::string, std::string>> SetFlags() {
 
 RunSummary WriteRunWithReport(const std::string& run_dir, const Mesh& template_mesh,
                               const Mesh& scan, const AlignResult& align, const FitResult* fit,
+                              const nlohmann::json& verdict,
                               const std::vector<std::pair<std::string, std::string>>& flags,
                               const ReportOptions& options) {
   MakeDirectories(run_dir);
   WriteMesh((std::filesystem::path(run_dir) / "template.obj").string(), template_mesh);
   WriteAlignRun(run_dir, template_mesh, align);
-  if (fit != nullptr) WriteFitRun(run_dir, *fit);
+  if (fit != nullptr) WriteFitRun(run_dir, *fit, verdict);
   WriteRunFlags(run_dir, flags);
   std::vector<Figure> figures = MakeAlignFigures(run_dir, template_mesh, scan, align,
                                                  options.template_frame, options.pictures);
@@ -42,6 +45,19 @@ RunSummary WriteRunWithReport(const std::string& run_dir, const Mesh& template_m
   }
   WriteFigures(run_dir, figures);
   return WriteRunReport(run_dir, options);
+}
+
+nlohmann::json VerdictJson(const Mesh& template_mesh, const AlignResult& align,
+                           const FitResult& fit, bool print) {
+  const VerdictOptions options;
+  const FitVerdict verdict = JudgeFit(template_mesh, MakeVerdictTemplate(template_mesh, options),
+                                      align.scan_from_template, fit, align.warning, options);
+  if (print) {
+    std::string reasons;
+    for (const std::string& reason : verdict.reasons) reasons += (reasons.empty() ? ": " : "; ") + reason;
+    std::printf("verdict: %s%s\n", verdict.ok ? "ok" : "suspect", reasons.c_str());
+  }
+  return VerdictToJson(verdict, options);
 }
 
 std::string ReportRunDir(const std::string& out_dir, const std::string& output) {

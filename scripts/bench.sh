@@ -10,7 +10,9 @@
 #   4. template   1k .. 40k template vertices (`synth-template --resolution`), 67k-point scans.
 #                 3 and 4 use 2 stages x 2 iterations (time per iteration is what grows) and
 #                 fit power laws t = a n^b to the times (least squares on log t, log n).
-#   5. real data  `facefit bench-fit` on ../shared/data (MeshMonk, ICT-FaceKit, demoFace);
+#   5. real data  `facefit bench-fit` on ../shared/data (MeshMonk, ICT-FaceKit, demoFace), and
+#                 on 8 whole heads of other people (ict-head) from the exact and SICP's pose,
+#                 with the pose penalty;
 #                 skipped with a message when the folder is absent.
 #   6. robust     every robust loss at several scales on scans with outliers (hair without
 #                 dropout, a background wall close behind the head, extra noise, range-scanner
@@ -108,7 +110,14 @@ done
 if [[ -d "$data_dir/meshmonk" && -d "$data_dir/ict-face" ]]; then
   run real bench-fit --bench_fit_sets=meshmonk,ict,demoface,speed --bench_fit_cases=2 \
     --bench_fit_poses=sicp --bench_fit_solvers=closed_form --bench_fit_energies=paper,variational
+  if [[ -d "$data_dir/ict-head" ]]; then
+    run heads bench-fit --bench_fit_sets=head --bench_fit_cases=8 --bench_fit_poses=exact,sicp \
+      --bench_fit_solvers=closed_form --bench_fit_energies=paper
+  else
+    echo "whole heads: skipped, $data_dir/ict-head is absent" > "$work/heads.out"
+  fi
 else
+  echo "whole heads: skipped with the rest of the real data" > "$work/heads.out"
   echo "real data: skipped, $data_dir (meshmonk/, ict-face/) is absent" > "$work/real.out"
 fi
 fi
@@ -298,6 +307,12 @@ if sections_all:
     emit()
     emit("```")
     emit(text("real.out"))
+    emit("```")
+    emit()
+    emit("Whole heads of other people (ict-head), from the exact pose and from SICP's:")
+    emit()
+    emit("```")
+    emit(text("heads.out"))
     emit("```")
     emit()
 

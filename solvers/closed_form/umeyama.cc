@@ -84,9 +84,26 @@ bool EstimateSimilarityPointToPlane(const Points& source, const Points& target,
   double cost = PointToPlaneCost(source, target, target_normals, weights, pose);
   double lambda = 1e-9;  // Relative to the mean diagonal of the normal matrix.
   const int num_unknowns = options.estimate_scale ? 7 : 6;
+  // The step lives in span(basis): all of (omega, tau / length, sigma), or with keep_plane the
+  // rotations about the normal, translations within the plane and the scale.
+  Eigen::MatrixXd basis = Eigen::MatrixXd::Identity(7, num_unknowns);
+  if (options.keep_plane) {
+    const Eigen::Vector3d n = options.plane_normal.normalized();
+    const Eigen::Vector3d u = n.unitOrthogonal(), v = n.cross(u);
+    basis = Eigen::MatrixXd::Zero(7, options.estimate_scale ? 4 : 3);
+    basis.block<3, 1>(0, 0) = n;
+    basis.block<3, 1>(3, 1) = u;
+    basis.block<3, 1>(3, 2) = v;
+    if (options.estimate_scale) basis(6, 3) = 1.0;
+  }
   for (int step = 0; step < options.max_steps; ++step) {
     const Points moved = pose.Apply(source);
-    const Eigen::Vector3d m = (moved.transpose() * weights) / total;
+    Eigen::Vector3d m = (moved.transpose() * weights) / total;
+    if (options.keep_plane) {
+      // Rotate and scale about a point of the plane, which both keep.
+      const Eigen::Vector3d n = options.plane_normal.normalized();
+      m -= n.dot(m - options.plane_point) * n;
+    }
     Points centred = moved;
     centred.rowwise() -= m.transpose();
     const double length =
@@ -106,15 +123,17 @@ bool EstimateSimilarityPointToPlane(const Points& source, const Points& target,
       normal.noalias() += weights(i) * j * j.transpose();
       rhs.noalias() -= weights(i) * r * j;
     }
-    const double mean_diagonal = normal.diagonal().head(num_unknowns).mean();
+    const Eigen::MatrixXd reduced = basis.transpose() * normal * basis;
+    const Eigen::VectorXd reduced_rhs = basis.transpose() * rhs;
+    const double mean_diagonal = reduced.diagonal().mean();
     if (!(mean_diagonal > 0.0)) return false;
 
     bool improved = false;
     for (int attempt = 0; attempt < 30 && !improved; ++attempt) {
-      Eigen::MatrixXd damped = normal.topLeftCorner(num_unknowns, num_unknowns);
+      Eigen::MatrixXd damped = reduced;
       damped.diagonal().array() += lambda * mean_diagonal;
       const Eigen::LDLT<Eigen::MatrixXd> ldlt(damped);
-      const Eigen::VectorXd x = ldlt.solve(rhs.head(num_unknowns));
+      const Eigen::VectorXd x = basis * ldlt.solve(reduced_rhs);
       if (ldlt.info() != Eigen::Success || !x.allFinite()) return false;
       if (x.norm() < options.step_tolerance) {
         *target_from_source = pose;

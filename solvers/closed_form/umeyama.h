@@ -59,6 +59,13 @@ struct PointToPlaneSolveOptions {
   bool estimate_scale = true;
   // Scale bounds. Default unbounded.
   ScaleBounds bounds;
+  // Keep the plane {x : plane_normal . (x - plane_point) = 0} of the target frame where the
+  // initial pose puts it: every step rotates about plane_normal only, translates within the
+  // plane and scales about a point of it (4 unknowns; 3 without scale), so a plane the moved
+  // source points are symmetric about stays their plane (align.h's mirror step). Default false.
+  bool keep_plane = false;
+  Eigen::Vector3d plane_normal = Eigen::Vector3d::UnitX();  // Unit.
+  Eigen::Vector3d plane_point = Eigen::Vector3d::Zero();
 
   void Check() const;
 };

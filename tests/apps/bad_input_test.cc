@@ -211,6 +211,42 @@ TEST_F(AlignFitBadInput, CleanPairAlignsAndFits) {
   EXPECT_EQ(ReadMesh(Path("fitted.ply")).num_vertices(), ReadMesh(template_).num_vertices());
 }
 
+// Landmarks: a scan file whose count does not match the template's list is exit 2 naming both
+// counts; one of the two flags alone is refused; matching files align and fit, and M.json
+// records them with the verdict.
+TEST_F(AlignFitBadInput, LandmarkCountMismatchIsRefusedWithBothCounts) {
+  REQUIRE_COMMAND("fit");
+  const Mesh tmpl = ReadMesh(template_);
+  const std::vector<int> vertices = {0, 30, 84, 100, 168};
+  {
+    std::ofstream list(Path("template_landmarks.txt"));
+    for (const int v : vertices) list << v << "\n";
+    std::ofstream csv(Path("four.csv"));
+    for (int k = 0; k < 4; ++k) {
+      csv << tmpl.positions(vertices[k], 0) << "," << tmpl.positions(vertices[k], 1) << ","
+          << tmpl.positions(vertices[k], 2) << "\n";
+    }
+    std::ofstream five(Path("five.csv"));
+    for (const int v : vertices) {
+      five << tmpl.positions(v, 0) << "," << tmpl.positions(v, 1) << "," << tmpl.positions(v, 2) << "\n";
+    }
+  }
+  const std::string fit = FitArguments(scan_, Path("fitted.ply"));
+  const Outcome mismatch = RunFacefit(fit + " --scan_landmarks=" + Path("four.csv") +
+                                      " --template_landmarks=" + Path("template_landmarks.txt"));
+  ExpectRefused(mismatch, "(5)");
+  EXPECT_NE(mismatch.output.find("4 landmarks"), std::string::npos) << mismatch.output;
+  EXPECT_FALSE(fs::exists(Path("fitted.ply")));
+  ExpectRefused(RunFacefit(fit + " --scan_landmarks=" + Path("five.csv")), "--template_landmarks");
+  const Outcome ok = RunFacefit(fit + " --scan_landmarks=" + Path("five.csv") + " --template_landmarks=" +
+                                Path("template_landmarks.txt") + " --out_metrics=" + Path("m.json"));
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  const nlohmann::json metrics = ReadJson(Path("m.json"));
+  EXPECT_EQ(metrics["landmarks"]["count"], 5);
+  EXPECT_TRUE(metrics["verdict"]["status"] == "ok" || metrics["verdict"]["status"] == "suspect");
+  EXPECT_TRUE(metrics["verdict"]["reasons"].is_array());
+}
+
 TEST_F(AlignFitBadInput, ScanWithoutOverlapIsRefusedOrFlagged) {
   REQUIRE_COMMAND("fit");
   Mesh far = CurvedPatch(30, 100.0);

@@ -9,6 +9,7 @@
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/errors.h"
 #include "solvers/closed_form/umeyama.h"
+#include "support/face_template.h"
 #include "support/test_data.h"
 #include "support/expect_input_error.h"
 
@@ -19,17 +20,6 @@ namespace {
 constexpr double kMaxRotationErrorDeg = 2.0;
 constexpr double kMaxScaleError = 0.02;
 constexpr double kMaxTranslationError = 0.02;  // Of the face width, at the template's centroid.
-
-// A 3000-vertex synthetic face template (mm), built once: a face-shaped surface with no
-// symmetry a rigid fit could slide along, and no shared data needed.
-const Mesh& FaceTemplate() {
-  static const Mesh mesh = [] {
-    TemplateOptions options;
-    options.target_vertices = 3000;
-    return MakeFaceTemplate(options, nullptr);
-  }();
-  return mesh;
-}
 
 double Width(const Mesh& mesh) {
   return mesh.positions.col(0).maxCoeff() - mesh.positions.col(0).minCoeff();
@@ -62,7 +52,7 @@ Sim3 Similarity(double scale, double angle_deg, const Eigen::Vector3d& axis,
 }
 
 TEST(Align, RecoversAKnownSimilarityOfTheTemplateItself) {
-  const Mesh& tmpl = FaceTemplate();
+  const Mesh& tmpl = testing::SmallFaceTemplate();
   // Scales over six decades, rotations up to 30 degrees about assorted axes.
   const Sim3 truths[] = {
       Similarity(1e-3, 25.0, {1, 2, 3}, {0.3, -0.1, 2.0}),
@@ -86,7 +76,7 @@ TEST(Align, RecoversAKnownSimilarityOfTheTemplateItself) {
 }
 
 TEST(Align, InvariantToTheScanUnit) {
-  const Mesh& tmpl = FaceTemplate();
+  const Mesh& tmpl = testing::SmallFaceTemplate();
   FaceModel model([] {
     TemplateOptions options;
     options.target_vertices = 3000;
@@ -116,7 +106,7 @@ TEST(Align, InvariantToTheScanUnit) {
 }
 
 TEST(Align, SurvivesScalpNeckShouldersHolesNoiseAndRotation) {
-  const Mesh& tmpl = FaceTemplate();
+  const Mesh& tmpl = testing::SmallFaceTemplate();
   TemplateOptions template_options;
   template_options.target_vertices = 3000;
   const FaceModel model(template_options);
@@ -136,6 +126,49 @@ TEST(Align, SurvivesScalpNeckShouldersHolesNoiseAndRotation) {
   }
 }
 
+// The mirror-plane step, from a start off by a yaw and a roll of the template's own face (so the
+// truth is exact) and with a single SICP iteration before it: the result keeps the template's
+// plane on the face's, and the pose, to a tenth of a degree. Switched off, it does not run.
+TEST(Align, MirrorStepPutsTheTemplatesPlaneOnTheFaces) {
+  const Mesh& tmpl = testing::SmallFaceTemplate();
+  const Sim3 truth = Similarity(2.0, 20.0, {0.3, 1, 0.1}, {5.0, -3.0, 40.0});
+  Mesh scan = tmpl;
+  scan.positions = truth.Apply(tmpl.positions);
+  const Sim3 turned = Similarity(1.0, 6.0, {0, 1, 0.5}, {0, 0, 0}) * truth;
+  SicpOptions options;
+  options.max_iterations = 1;  // The plain SICP barely moves: the mirror step does the work.
+  options.mirror_min_turn_deg = 0.0;
+  const AlignResult result = Align(tmpl, scan, options, &turned);
+  EXPECT_GT(result.template_mirror_accepted, 0.9);
+  EXPECT_GT(result.scan_mirror_accepted, 0.9);
+  const Eigen::Vector3d estimated = result.scan_from_template.rotation * Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d expected = truth.rotation * Eigen::Vector3d::UnitX();
+  EXPECT_LT(std::acos(std::min(1.0, estimated.dot(expected))) * 180.0 / M_PI, 0.1);
+  EXPECT_LT(RotationAngleDeg(result.scan_from_template.rotation, truth.rotation), 0.1);
+  options.mirror = false;
+  const AlignResult without = Align(tmpl, scan, options, &turned);
+  EXPECT_EQ(without.template_mirror_accepted, 0.0);
+  EXPECT_EQ(without.scan_mirror_accepted, 0.0);
+}
+
+// LandmarkStart is the least-squares similarity of the landmark pairs: exact for exact ones.
+TEST(LandmarkStart, RecoversAKnownSimilarity) {
+  const Mesh& tmpl = testing::SmallFaceTemplate();
+  const Sim3 truth = Similarity(0.01, 35.0, {1, -2, 0.5}, {0.1, 0.2, -3.0});
+  const std::vector<int> vertices = {0, 100, 500, 1200, 2500};
+  Points landmarks(vertices.size(), 3);
+  for (size_t k = 0; k < vertices.size(); ++k) {
+    landmarks.row(k) = (truth * tmpl.positions.row(vertices[k]).transpose()).transpose();
+  }
+  const PoseError error = Error(truth, LandmarkStart(tmpl, vertices, landmarks), tmpl);
+  EXPECT_LT(error.rotation_deg, 1e-5);  // acos near 1 resolves ~1e-6 degrees.
+  EXPECT_LT(error.scale, 1e-9);
+  EXPECT_LT(error.translation, 1e-9);
+  EXPECT_INPUT_ERROR(LandmarkStart(tmpl, {0, 1}, landmarks), "5 scan landmarks");
+  EXPECT_INPUT_ERROR(LandmarkStart(tmpl, {0, 1, tmpl.num_vertices(), 3, 4}, landmarks),
+                     std::to_string(tmpl.num_vertices()));
+}
+
 TEST(Align, CentroidStartIsEquationThree) {
   Mesh a = testing::MakeGrid(4, 3, 2.0, 1.0);
   Mesh b = testing::MakeSphere(6, 8, 5.0);
@@ -153,7 +186,7 @@ TEST(Align, CentroidStartIsEquationThree) {
 
 TEST(Align, PlainSicpRmsNeverIncreases) {
   // Classic ICP: re-pairing cannot raise the error and the exact solve cannot either.
-  const Mesh& tmpl = FaceTemplate();
+  const Mesh& tmpl = testing::SmallFaceTemplate();
   Mesh scan = tmpl;
   scan.positions = Similarity(2.0, 10.0, {1, 1, 0}, {3, 1, 2}).Apply(tmpl.positions);
   SicpOptions options = PaperSicpOptions();
@@ -169,7 +202,7 @@ TEST(Align, PlainSicpRmsNeverIncreases) {
 TEST(Align, ClosedFormAndCeresFollowTheSameIterations) {
   // With point-to-point pairs and no loss, every iteration solves the same least-squares
   // problem; the twins' solutions agree to ~1e-10, far below what changes a closest point.
-  const Mesh& tmpl = FaceTemplate();
+  const Mesh& tmpl = testing::SmallFaceTemplate();
   Mesh scan = tmpl;
   scan.positions = Similarity(0.01, 8.0, {0, 1, 1}, {0.1, 0.2, 0.3}).Apply(tmpl.positions);
   SicpOptions options = PaperSicpOptions();
@@ -188,7 +221,7 @@ TEST(Align, ClosedFormAndCeresFollowTheSameIterations) {
 TEST(Align, ReportsAScaleCollapseInsteadOfHidingIt) {
   // A face template on a large plane: plain SICP shrinks the template onto the plane, the
   // degenerate case of method.md section 1.
-  const Mesh& tmpl = FaceTemplate();
+  const Mesh& tmpl = testing::SmallFaceTemplate();
   Mesh plane = testing::MakeGrid(40, 40, 2000.0, 2000.0);
   plane.positions.rowwise() -= Eigen::RowVector3d(1000.0, 1000.0, 0.0);
   SicpOptions options = PaperSicpOptions();
@@ -204,7 +237,7 @@ TEST(Align, ReportsAScaleCollapseInsteadOfHidingIt) {
 }
 
 TEST(Align, DegenerateScansAreInputErrors) {
-  const Mesh& tmpl = FaceTemplate();
+  const Mesh& tmpl = testing::SmallFaceTemplate();
   Mesh no_triangles;
   no_triangles.positions = tmpl.positions;
   EXPECT_THROW(Align(tmpl, no_triangles, SicpOptions()), InputError);

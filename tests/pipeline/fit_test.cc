@@ -175,6 +175,42 @@ TEST(Fit, SessionReusesItsSystemAcrossScans) {
   EXPECT_LT(fresh.rms, 0.05);
 }
 
+// A landmark pulls its vertex toward a target off the scan: with a heavy weight the vertex
+// lands near the target, with weight 0 the fit is the plain one, in both solvers.
+TEST(Fit, LandmarksPullTheirVerticesWithTheirWeight) {
+  const Mesh patch = CurvedPatch();
+  Mesh scan = patch;
+  scan.positions = Bumped(patch.positions, 1.0);
+  const int centre = 10 * 21 + 10;
+  const Eigen::RowVector3d target = scan.positions.row(centre) + Eigen::RowVector3d(0, 0, 2.0);
+  for (FitSolver solver : {FitSolver::kClosedForm, FitSolver::kCeres}) {
+    ShellFitOptions options = SmallFitOptions();
+    options.solver = solver;
+    const FitResult plain = Fit(patch, scan, Sim3::Identity(), options);
+    options.landmark_vertices = {centre};
+    options.landmark_positions = target;
+    options.landmark_weight = 0.0;
+    const FitResult unweighted = Fit(patch, scan, Sim3::Identity(), options);
+    EXPECT_LT((unweighted.fitted.positions - plain.fitted.positions).cwiseAbs().maxCoeff(), 1e-9);
+    options.landmark_weight = 1000.0;
+    const FitResult pulled = Fit(patch, scan, Sim3::Identity(), options);
+    const double plain_gap = (plain.fitted.positions.row(centre) - target).norm();
+    const double pulled_gap = (pulled.fitted.positions.row(centre) - target).norm();
+    EXPECT_GT(plain_gap, 1.5) << FitSolverName(solver);
+    EXPECT_LT(pulled_gap, 0.2 * plain_gap) << FitSolverName(solver);
+  }
+}
+
+TEST(Fit, LandmarksOutOfRangeAreInputErrors) {
+  const Mesh patch = CurvedPatch();
+  ShellFitOptions options = SmallFitOptions();
+  options.landmark_vertices = {0, 1};
+  options.landmark_positions = patch.positions.topRows(1);  // One row for two vertices.
+  EXPECT_THROW(options.Check(), InputError);
+  options.landmark_vertices = {patch.num_vertices()};
+  EXPECT_THROW(FitSession(patch, Sim3::Identity(), options), InputError);
+}
+
 TEST(Fit, OptionsOutOfRangeAreInputErrors) {
   const auto expect_bad = [](const auto& change) {
     ShellFitOptions options;

@@ -325,6 +325,39 @@ TEST(CaseOptions, CheckNamesTheField) {
   options.unit = "m";
   options.scale_ratio = 1e4;
   EXPECT_INPUT_ERROR(options.Check(), "scale_ratio");
+  options.scale_ratio = 1.0;
+  options.max_pitch_deg = 91.0;
+  EXPECT_INPUT_ERROR(options.Check(), "max_pitch_deg");
+}
+
+// A yaw/pitch/roll turn leaves the random-axis cases as they were and turns the head by the
+// drawn angles, within their bounds, as case.json records.
+TEST(MakeSynthScanCase, YawPitchRollTurnsWithinItsBounds) {
+  TemplateOptions template_options;
+  template_options.target_vertices = 3000;
+  const FaceModel model(template_options);
+  CaseOptions options;
+  options.scanner.rows = 120;
+  options.scanner.cols = 160;
+  options.scanner.pixel_size_mm = 2.6;
+  const ScanCase plain = MakeSynthScanCase(model, SynthFaceOptions(), options, 4);
+  EXPECT_FALSE(plain.parameters["pose"].contains("yaw_pitch_roll_deg"));
+  options.max_rotation_deg = 0.0;
+  options.max_yaw_deg = 20.0;
+  options.max_pitch_deg = 20.0;
+  options.max_roll_deg = 10.0;
+  const ScanCase turned = MakeSynthScanCase(model, SynthFaceOptions(), options, 4);
+  const auto& angles = turned.parameters["pose"]["yaw_pitch_roll_deg"];
+  ASSERT_EQ(angles.size(), 3u);
+  EXPECT_LE(std::abs(angles[0].get<double>()), 20.0);
+  EXPECT_LE(std::abs(angles[2].get<double>()), 10.0);
+  const Eigen::Matrix3d expected =
+      (Eigen::AngleAxisd(angles[0].get<double>() * M_PI / 180.0, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(angles[1].get<double>() * M_PI / 180.0, Eigen::Vector3d::UnitX()) *
+       Eigen::AngleAxisd(angles[2].get<double>() * M_PI / 180.0, Eigen::Vector3d::UnitZ()))
+          .toRotationMatrix();
+  // The synthetic face's own frame is the canonical one: the true rotation is the turn itself.
+  EXPECT_LT((turned.scan_from_template.rotation - expected).norm(), 1e-12);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "facefit/geometry/closest_point.h"
 #include "facefit/mesh/normals.h"
 #include "facefit/pipeline/align_search.h"
+#include "facefit/pipeline/mirror_plane.h"
 #include "facefit/util/errors.h"
 #include "solvers/ceres/loss_registry.h"
 #include "solvers/ceres/sicp_problem.h"
@@ -211,10 +212,50 @@ PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_samp
   return set;
 }
 
-// One similarity solve over fixed pairs. Returns false when the solver found the problem
+// `pose` turned (about the least angle) and shifted so that it maps the template's mirror plane
+// onto the scan's.
+Sim3 OntoPlane(const Sim3& pose, const MirrorPlane& template_plane, const MirrorPlane& scan_plane) {
+  const Eigen::Vector3d normal = pose.rotation * template_plane.normal;
+  const Eigen::Vector3d pivot = pose * (template_plane.offset * template_plane.normal);
+  const Eigen::Matrix3d turn =
+      Eigen::Quaterniond::FromTwoVectors(normal, scan_plane.normal).toRotationMatrix();
+  Sim3 moved = pose;
+  moved.rotation = turn * pose.rotation;
+  moved.translation = turn * (pose.translation - pivot) + pivot +
+                      (scan_plane.offset - scan_plane.normal.dot(pivot)) * scan_plane.normal;
+  return moved;
+}
+
+// The scan's mirror plane around the template at `pose`: mirrored ICP (mirror_plane.h) over the
+// scan points the template's sampled vertices pair with, started from the template's plane.
+MirrorPlaneResult ScanMirrorPlane(const Scene& scene, const std::vector<int>& template_sample,
+                                  const Sim3& pose, const MirrorPlane& template_plane,
+                                  const SicpOptions& options) {
+  const double h = pose.scale * scene.tmpl.radius;
+  PairOptions pair_options;
+  pair_options.max_normal_angle_deg = options.reject_normal_angle_deg;
+  pair_options.max_distance = options.reject_distance * h;
+  const Points source = pose.Apply(Rows(scene.tmpl.positions, template_sample));
+  const Pairs pairs = FindPairs(source, pose.Rotate(Rows(scene.tmpl.normals, template_sample)), {},
+                                scene.scan, pair_options);
+  std::vector<int> accepted;
+  for (int i = 0; i < pairs.size(); ++i) {
+    if (pairs.weight(i) > 0.0) accepted.push_back(i);
+  }
+  MirrorPlane start;
+  start.normal = pose.rotation * template_plane.normal;
+  start.offset = start.normal.dot(pose * (template_plane.offset * template_plane.normal));
+  MirrorPlaneOptions plane_options;
+  plane_options.max_distance = 0.05 * h;
+  return FitMirrorPlane(scene.scan, Rows(pairs.target, accepted),
+                        Rows(pairs.target_normal, accepted), start, plane_options);
+}
+
+// One similarity solve over fixed pairs; with `keep_plane` (closed-form point-to-plane only) the
+// pose keeps that plane of the scan where it is. Returns false when the solver found the problem
 // degenerate.
 bool SolvePose(const PairSet& pairs, const SicpOptions& options, const ScaleBounds& bounds,
-               double h, Sim3* pose) {
+               double h, const MirrorPlane* keep_plane, Sim3* pose) {
   const bool point_to_plane = options.residual == SicpResidual::kPointToPlane;
   if (options.solver == SicpSolver::kCeres) {
     SimilarityProblemOptions problem;
@@ -255,6 +296,11 @@ bool SolvePose(const PairSet& pairs, const SicpOptions& options, const ScaleBoun
     solve.max_steps = 3;
     solve.estimate_scale = options.estimate_scale;
     solve.bounds = bounds;
+    if (keep_plane != nullptr) {
+      solve.keep_plane = true;
+      solve.plane_normal = keep_plane->normal;
+      solve.plane_point = keep_plane->offset * keep_plane->normal;
+    }
     return EstimateSimilarityPointToPlane(pairs.source, pairs.target, pairs.normal, weights, solve,
                                           pose);
   }
@@ -263,21 +309,24 @@ bool SolvePose(const PairSet& pairs, const SicpOptions& options, const ScaleBoun
                                         options.estimate_scale, pose);
 }
 
+// Mirror-plane estimates, each followed by SICP with mirrored pairs (SicpOptions::mirror): the
+// second plane is fitted around the pose the first one corrected.
+constexpr int kMirrorRounds = 2;
+
 struct StageResult {
   Sim3 pose;
   std::vector<SicpIterationReport> history;
   bool converged = false;
+  bool failed = false;  // Diverged or a degenerate solve (the pose is the last good one).
   std::string warning;
 };
 
 // SICP iterations from `start` on the exact scan surface.
 StageResult RunSicp(const Scene& scene, const std::vector<int>& template_sample, const Sim3& start,
+                    const ScaleBounds& bounds, const MirrorPlane* keep_plane,
                     const SicpOptions& options) {
   StageResult stage;
   stage.pose = start;
-  ScaleBounds bounds;
-  bounds.min_scale = options.min_scale_ratio * start.scale;
-  bounds.max_scale = options.max_scale_ratio * start.scale;
   const int min_pairs = std::max(10, static_cast<int>(0.02 * template_sample.size()));
   for (int k = 0; k < options.max_iterations; ++k) {
     const double h = stage.pose.scale * scene.tmpl.radius;
@@ -292,6 +341,7 @@ StageResult RunSicp(const Scene& scene, const std::vector<int>& template_sample,
                       std::to_string(report.pairs) +
                       " pairs accepted at iteration " + std::to_string(k) +
                       ": the template lies off the scan (diverged)";
+      stage.failed = true;
       report.scale = stage.pose.scale;
       stage.history.push_back(report);
       return stage;
@@ -311,10 +361,11 @@ StageResult RunSicp(const Scene& scene, const std::vector<int>& template_sample,
       break;
     }
     Sim3 next = stage.pose;
-    if (!SolvePose(pairs, options, bounds, h, &next) || !next.rotation.allFinite() ||
+    if (!SolvePose(pairs, options, bounds, h, keep_plane, &next) || !next.rotation.allFinite() ||
         !next.translation.allFinite() || !(next.scale > 0.0) || !std::isfinite(next.scale)) {
       stage.warning = "the similarity solve failed at iteration " + std::to_string(k) +
                       " (degenerate pairs)";
+      stage.failed = true;
       report.scale = stage.pose.scale;
       stage.history.push_back(report);
       return stage;
@@ -430,6 +481,11 @@ void SicpOptions::Check() const {
                   Str(reject_distance));
   }
   if (sample < 0) ThrowExpected(where + "sample", ">= 0 (0 = all vertices)", std::to_string(sample));
+  if (!(mirror_min_turn_deg >= 0.0 && mirror_min_turn_deg <= 90.0)) {
+    ThrowExpected(where + "mirror_min_turn_deg", "an angle in [0, 90] degrees",
+                  Str(mirror_min_turn_deg));
+  }
+
 }
 
 Sim3 CentroidStart(const Mesh& template_mesh, const Mesh& scan, bool estimate_scale) {
@@ -443,7 +499,34 @@ Sim3 CentroidStart(const Mesh& template_mesh, const Mesh& scan, bool estimate_sc
   return start;
 }
 
-AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions& options) {
+Sim3 LandmarkStart(const Mesh& template_mesh, const std::vector<int>& template_vertices,
+                   const Points& scan_landmarks) {
+  if (static_cast<Eigen::Index>(template_vertices.size()) != scan_landmarks.rows()) {
+    ThrowExpected("landmarks", "as many scan landmarks as template landmark vertices (" +
+                                   std::to_string(template_vertices.size()) + ")",
+                  std::to_string(scan_landmarks.rows()) + " scan landmarks");
+  }
+  Points source(scan_landmarks.rows(), 3);
+  for (size_t k = 0; k < template_vertices.size(); ++k) {
+    if (template_vertices[k] < 0 || template_vertices[k] >= template_mesh.num_vertices()) {
+      ThrowExpected("template landmarks", "vertex indices in [0, " +
+                                              std::to_string(template_mesh.num_vertices()) + ")",
+                    std::to_string(template_vertices[k]));
+    }
+    source.row(k) = template_mesh.positions.row(template_vertices[k]);
+  }
+  Sim3 start;
+  if (source.rows() < 3 ||
+      !EstimateSimilarityPointToPoint(source, scan_landmarks, Eigen::VectorXd::Ones(source.rows()),
+                                      ScaleBounds(), /*estimate_scale=*/true, &start)) {
+    ThrowExpected("landmarks", "at least 3 landmark pairs not on one line",
+                  std::to_string(source.rows()) + " degenerate pairs");
+  }
+  return start;
+}
+
+AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions& options,
+                  const Sim3* given_start) {
   const auto begin = std::chrono::steady_clock::now();
   options.Check();
   if (scan.num_triangles() == 0) {
@@ -471,7 +554,9 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   const Sim3 centroid_start = CentroidStart(template_mesh, scan, options.estimate_scale);
   Sim3 start = centroid_start;
   const auto search_begin = std::chrono::steady_clock::now();
-  if (options.init == SicpInit::kGlobal) {
+  if (given_start != nullptr) {
+    start = *given_start;
+  } else if (options.init == SicpInit::kGlobal) {
     const GlobalSearchResult search = GlobalSearch(tmpl, cloud, centroid_start, options);
     start = search.scan_from_template;
     result.hypotheses = search.hypotheses;
@@ -509,7 +594,39 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   std::vector<int> cloud_by_rank(cloud.size());
   for (int i = 0; i < cloud.size(); ++i) cloud_by_rank[i] = ranked[i].second;
   const Scene scene{tmpl, *scan_surface, template_surface.get(), cloud, cloud_by_rank};
-  StageResult stage = RunSicp(scene, template_sample, start, options);
+  ScaleBounds bounds;
+  bounds.min_scale = options.min_scale_ratio * start.scale;
+  bounds.max_scale = options.max_scale_ratio * start.scale;
+  StageResult stage = RunSicp(scene, template_sample, start, bounds, nullptr, options);
+  if (options.mirror && template_surface != nullptr && !stage.failed &&
+      options.solver == SicpSolver::kClosedForm && options.residual == SicpResidual::kPointToPlane) {
+    const MirrorPlaneResult template_plane =
+        TemplateMirrorPlane(template_mesh, *template_surface, options.sample);
+    result.template_mirror_accepted = template_plane.accepted_fraction;
+    // A template that does not map onto itself has no plane to keep.
+    if (template_plane.usable && template_plane.accepted_fraction >= 0.5) {
+      for (int round = 0; round < kMirrorRounds; ++round) {
+        const MirrorPlaneResult scan_plane =
+            ScanMirrorPlane(scene, template_sample, stage.pose, template_plane.plane, options);
+        if (!scan_plane.usable) break;
+        result.scan_mirror_accepted = scan_plane.accepted_fraction;
+        const Sim3 snapped = OntoPlane(stage.pose, template_plane.plane, scan_plane.plane);
+        const double turn_deg = RotationAngleDeg(stage.pose.rotation, snapped.rotation);
+        VLOG(1) << "mirror round " << round << ": scan plane normal "
+                << scan_plane.plane.normal.transpose() << " (" << scan_plane.accepted_fraction
+                << " of the points mirrored onto the scan, rms " << scan_plane.rms
+                << "), turn " << turn_deg << " deg";
+        // SICP already left the planes together, within what the plane fit can tell (an
+        // asymmetric expression tilts it by a few tenths of a degree): keep its pose.
+        if (round == 0 && turn_deg < options.mirror_min_turn_deg) break;
+        StageResult next =
+            RunSicp(scene, template_sample, snapped, bounds, &scan_plane.plane, options);
+        next.history.insert(next.history.begin(), stage.history.begin(), stage.history.end());
+        stage = std::move(next);
+        if (stage.failed) break;
+      }
+    }
+  }
   result.scan_from_template = stage.pose;
   result.history = stage.history;
   for (const SicpIterationReport& report : stage.history) result.rms_history.push_back(report.rms);

@@ -29,6 +29,9 @@
 //    rejected); the rejection rules; then one similarity solve (closed form or Ceres,
 //    point-to-point or point-to-plane, any robust loss of solvers/ceres/loss_registry.h), until
 //    the relative change of the RMS falls below `tolerance`.
+// 3. Mirror step (`mirror`): the scan's bilateral symmetry plane (mirror_plane.h) pins yaw,
+//    roll and the left-right offset; SICP goes on with steps that keep the template's plane on
+//    it (see SicpOptions::mirror).
 //
 // Units: every length option is relative to the "template size" h = s * r_T, where r_T is the
 // RMS distance of the template's vertices from their centroid (template units) and s the current
@@ -112,6 +115,23 @@ struct SicpOptions {
   int sample = 1000;
   // Seed of the vertex samples. Default 1.
   std::uint64_t seed = 1;
+  // Keep the face's bilateral symmetry (mirror_plane.h): once SICP has converged, fit the scan's
+  // mirror plane around the aligned template, turn the pose (by the least angle) so that it
+  // maps the template's plane onto it, and go on with SICP steps that keep it there (rotation
+  // about the plane's normal, shifts within it, scale; umeyama.h keep_plane); twice, the second
+  // plane fitted around the corrected pose. A surface match of another person's whole head
+  // turns by a few degrees about the vertical; the planes pin yaw, roll and the left-right
+  // offset. Needs `symmetric` (for the template's surface index), the closed-form
+  // point-to-plane solver, and a template that maps onto itself (at least half of its sampled
+  // vertices within 0.05 r_T of its surface when reflected); skipped otherwise, and when SICP's
+  // pose is within mirror_min_turn_deg of the plane already. Default true.
+  bool mirror = true;
+  // The mirror step acts only when SICP's pose turns the template's plane away from the scan's
+  // by more than this (degrees, [0, 90]). Default 0.5: on the ict set (the template's own face,
+  // expressions included) SICP ends within 0.12 degrees of the plane, but for an asymmetric
+  // smile 0.38 (its plane fit tilted by the smile, and constraining to it cost 0.45 mm of fit
+  // error); on whole heads of other people it ends 1-5 degrees off.
+  double mirror_min_turn_deg = 0.5;
 
   // Throws InputError naming the field and its valid range when a value is out of range.
   void Check() const;
@@ -137,7 +157,7 @@ struct AlignResult {
   // rms_history[k] = SicpIterationReport::rms of iteration k (the paper's Figure 1).
   std::vector<double> rms_history;
   std::vector<SicpIterationReport> history;
-  int iterations = 0;       // SICP iterations of the final stage.
+  int iterations = 0;       // SICP iterations, the mirror step's included.
   bool converged = false;   // Tolerance reached and no warning.
   std::string warning;      // Empty, or why the result is not to be trusted (scale collapse...).
   double seconds = 0.0;     // Wall time of Align, including the surface index build.
@@ -151,12 +171,27 @@ struct AlignResult {
   double inlier_fraction = 0.0;
   double template_radius = 0.0;  // r_T, template units.
   int hypotheses = 0;            // Starting poses scored by init=global (0 for init=centroid).
+  // SicpOptions::mirror: fraction of the template's sampled vertices that its mirror plane maps
+  // onto its own surface, and of the scan points around the aligned template that the scan's
+  // plane maps onto the scan (0 when not estimated).
+  double template_mirror_accepted = 0.0;
+  double scan_mirror_accepted = 0.0;
 };
 
 // Aligns `template_mesh` (any units) to `scan` (any units). Both need triangles. Throws
 // InputError for invalid options or meshes without triangles; numerical trouble (scale collapse,
 // too few pairs, divergence) is reported in AlignResult::warning with converged = false.
-AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions& options);
+// `given_start` (may be null) skips the start of options.init: the SICP iterations begin there
+// (e.g. the similarity of landmark pairs, LandmarkStart).
+AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions& options,
+                  const Sim3* given_start = nullptr);
+
+// The least-squares similarity mapping the template's vertices `template_vertices` onto the
+// scan's landmarks `scan_landmarks` (#L by 3, scan frame). Throws InputError when the counts
+// differ (naming both), an index is out of range, or the pairs are degenerate (fewer than 3, or
+// collinear).
+Sim3 LandmarkStart(const Mesh& template_mesh, const std::vector<int>& template_vertices,
+                   const Points& scan_landmarks);
 
 // Eq. 3 of the paper: s0 = mean|q - q_bar| / mean|p - p_bar| (1 when !estimate_scale), R = I,
 // t = q_bar - s0 p_bar, over all vertices of `template_mesh` (p) and `scan` (q).

@@ -97,9 +97,11 @@ void WriteAlignRun(const std::string& run_dir, const Mesh& template_mesh, const 
             WithPositions(template_mesh, result.scan_from_template.Apply(template_mesh.positions)));
 }
 
-void WriteFitRun(const std::string& run_dir, const FitResult& result) {
+void WriteFitRun(const std::string& run_dir, const FitResult& result, const nlohmann::json& verdict) {
   MakeDirectories(run_dir);
-  WriteFileAtomically((fs::path(run_dir) / "fit.json").string(), FitResultToJson(result).dump(2) + "\n");
+  nlohmann::json fit_json = FitResultToJson(result);
+  if (!verdict.is_null()) fit_json["verdict"] = verdict;
+  WriteFileAtomically((fs::path(run_dir) / "fit.json").string(), fit_json.dump(2) + "\n");
   WriteMesh((fs::path(run_dir) / "fitted.obj").string(), result.fitted);
   for (const StageReport& stage : result.stages) {
     if (stage.positions.rows() != result.fitted.num_vertices()) continue;

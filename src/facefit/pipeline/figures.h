@@ -41,9 +41,11 @@ nlohmann::json FitResultToJson(const FitResult& result);
 // report recomputes them).
 void WriteAlignRun(const std::string& run_dir, const Mesh& template_mesh, const AlignResult& result);
 
-// D/fit.json, D/fitted.obj and, when the stages kept their positions
-// (ShellFitOptions::keep_stage_positions), D/stages/stage_NN.obj in the fitted mesh's topology.
-void WriteFitRun(const std::string& run_dir, const FitResult& result);
+// D/fit.json (with `verdict` under "verdict" unless it is null), D/fitted.obj and, when the
+// stages kept their positions (ShellFitOptions::keep_stage_positions), D/stages/stage_NN.obj in
+// the fitted mesh's topology.
+void WriteFitRun(const std::string& run_dir, const FitResult& result,
+                 const nlohmann::json& verdict = nlohmann::json());
 
 // D/flags.txt: one "--name=value" line per entry (the flagfile form, so the run can be redone).
 void WriteRunFlags(const std::string& run_dir,

@@ -84,6 +84,15 @@ void ShellFitOptions::Check() const {
   if (!IsNonNegativeFinite(irls_tolerance)) {
     ThrowExpected("ShellFitOptions::irls_tolerance", ">= 0", std::to_string(irls_tolerance));
   }
+  if (landmark_positions.rows() != static_cast<Eigen::Index>(landmark_vertices.size()) ||
+      !landmark_positions.allFinite()) {
+    ThrowExpected("ShellFitOptions::landmark_positions",
+                  std::to_string(landmark_vertices.size()) + " finite rows (one per landmark vertex)",
+                  std::to_string(landmark_positions.rows()) + " rows");
+  }
+  if (!IsNonNegativeFinite(landmark_weight)) {
+    ThrowExpected("ShellFitOptions::landmark_weight", ">= 0", std::to_string(landmark_weight));
+  }
   if (initial_positions.rows() > 0 && !initial_positions.allFinite()) {
     ThrowExpected("ShellFitOptions::initial_positions", "finite positions", "NaN or infinity");
   }
@@ -107,6 +116,12 @@ FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template
         kMinAreaOverSquaredSize * template_size_ * template_size_)) {
     ThrowExpected("template", "triangles spanning a surface",
                   "only degenerate (zero-area) triangles, e.g. all vertices on one line");
+  }
+  for (const int v : options_.landmark_vertices) {
+    if (v < 0 || v >= template_.num_vertices()) {
+      ThrowExpected("landmark vertices", "indices in [0, " + std::to_string(template_.num_vertices()) + ")",
+                    std::to_string(v));
+    }
   }
   template_boundary_ = BoundaryVertexFlags(template_.triangles, template_.num_vertices());
   system_ = std::make_shared<ShellSystem>(
@@ -181,11 +196,18 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
     double shell = 0.0, fit = 0.0;
     double total() const { return shell + fit; }
   };
+  const std::vector<int>& landmarks = options_.landmark_vertices;
+  const double landmark_weight = options_.landmark_weight;
   auto objective = [&](const Points& displacements, const Pairs& pairs,
                        const StageCoefficients& k) {
     Objective e;
     e.shell = system_->ShellEnergyAt(displacements, k.ks, k.kb);
     e.fit = RobustFitEnergy(displacements, pairs.target - rest, pairs.weight, k.kc, loss.get());
+    for (size_t l = 0; l < landmarks.size(); ++l) {
+      const int v = landmarks[l];
+      e.fit += k.kc * landmark_weight *
+               (rest.row(v) + displacements.row(v) - options_.landmark_positions.row(l)).squaredNorm();
+    }
     return e;
   };
   auto flatten = [](const Points& points) {
@@ -216,8 +238,20 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
     }
     Objective energy = objective(d, pairs, coefficients);
     for (int iteration = 0; iteration < coefficients.iterations; ++iteration) {
-      const Points targets = pairs.target - rest;
-      const Eigen::VectorXd& weights = pairs.weight;
+      // A landmark's term joins its vertex's pair term: w |d - t|^2 + m |d - q|^2 is
+      // (w + m) |d - (w t + m q) / (w + m)|^2 plus a constant (exact without a robust loss;
+      // with one, the merged term is reweighted as a pair).
+      Points targets = pairs.target - rest;
+      Eigen::VectorXd weights = pairs.weight;
+      for (size_t l = 0; l < landmarks.size(); ++l) {
+        const int v = landmarks[l];
+        const double total = weights(v) + landmark_weight;
+        if (!(total > 0.0)) continue;
+        targets.row(v) = (weights(v) * targets.row(v) +
+                          landmark_weight * (options_.landmark_positions.row(l) - rest.row(v))) /
+                         total;
+        weights(v) = total;
+      }
       const Stopwatch solve_stopwatch;
       // image = G(d): the minimiser for the pairs found from d, warm-started at d.
       Points image = d;

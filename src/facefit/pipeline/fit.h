@@ -90,6 +90,16 @@ struct ShellFitOptions {
   // depths 3 and 10 did the same).
   int anderson_depth = 5;
 
+  // Soft landmark constraints (a scan's landmarks with the template's landmark vertices, e.g.
+  // BU-3DFE's .bnd and a vertex-index list): the fit term of template vertex
+  // landmark_vertices[k] gains kc * landmark_weight * |p + d - landmark_positions.row(k)|^2
+  // (scan frame and units), beside its closest-point pair. Default none.
+  std::vector<int> landmark_vertices;
+  Points landmark_positions;  // #landmark_vertices by 3.
+  // Weight of a landmark relative to one accepted pair, >= 0. Default 10: a landmark vertex
+  // follows its landmark ten times more than its closest point; the shell spreads the pull.
+  double landmark_weight = 10.0;
+
   // Warm start (tracking, a refit): positions (#V by 3, scan frame and units) the first
   // correspondences are searched from; empty starts from the aligned template. The shell's rest
   // shape stays the aligned template. Default empty.

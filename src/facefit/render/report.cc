@@ -602,7 +602,25 @@ void ReportBuilder::AddAlignment() {
 void ReportBuilder::AddFit() {
   Section& section = SectionNamed("Fit");
   if (!fit_.is_null()) {
-    section.tables.push_back("<h3>fit.json</h3>\n" + KeyValueTable(ScalarRows(fit_, {"stages"})));
+    if (fit_.contains("verdict") && fit_["verdict"].is_object() &&
+        fit_["verdict"].contains("status") && fit_["verdict"]["status"].is_string()) {
+      // The verdict first: it says whether the rest of the page needs a closer look.
+      const nlohmann::json& verdict = fit_["verdict"];
+      std::string html = "<h3>Verdict: " + Escape(verdict["status"].get<std::string>()) + "</h3>\n";
+      if (verdict.contains("reasons") && verdict["reasons"].is_array() && !verdict["reasons"].empty()) {
+        html += "<ul>\n";
+        for (const nlohmann::json& reason : verdict["reasons"]) {
+          if (reason.is_string()) html += "<li>" + Escape(reason.get<std::string>()) + "</li>\n";
+        }
+        html += "</ul>\n";
+      }
+      if (verdict.contains("measures") && verdict["measures"].is_object()) {
+        html += KeyValueTable(ScalarRows(verdict["measures"], {}));
+      }
+      section.tables.push_back(html);
+    }
+    section.tables.push_back("<h3>fit.json</h3>\n" +
+                             KeyValueTable(ScalarRows(fit_, {"stages", "verdict"})));
     if (fit_.contains("stages") && fit_["stages"].is_array() && !fit_["stages"].empty()) {
       section.tables.push_back("<h3>Stages</h3>\n" + ArrayTable(fit_["stages"], "#"));
       PlotSeries series;

@@ -252,6 +252,14 @@ void CaseOptions::Check() const {
     ThrowExpected("CaseOptions.max_rotation_deg", "an angle in [0, 180] degrees",
                   std::to_string(max_rotation_deg));
   }
+  for (const auto& [name, value] : {std::pair<const char*, double>{"max_yaw_deg", max_yaw_deg},
+                                    {"max_pitch_deg", max_pitch_deg},
+                                    {"max_roll_deg", max_roll_deg}}) {
+    if (!(value >= 0.0 && value <= 90.0)) {
+      ThrowExpected(std::string("CaseOptions.") + name, "an angle in [0, 90] degrees",
+                    std::to_string(value));
+    }
+  }
   if (!(max_translation_mm >= 0.0 && max_translation_mm <= 10000.0)) {
     ThrowExpected("CaseOptions.max_translation_mm", "a distance in [0, 10000] mm",
                   std::to_string(max_translation_mm));
@@ -280,8 +288,20 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
   for (int k = 0; k < 3; ++k) {
     jitter[k] = pose_random.Uniform(-options.max_translation_mm, options.max_translation_mm);
   }
+  // Drawn after the others, so cases without a yaw/pitch/roll turn keep their poses.
+  Eigen::Vector3d yaw_pitch_roll_deg = Eigen::Vector3d::Zero();
+  const bool turned = options.max_yaw_deg > 0.0 || options.max_pitch_deg > 0.0 || options.max_roll_deg > 0.0;
+  if (turned) {
+    yaw_pitch_roll_deg << pose_random.Uniform(-options.max_yaw_deg, options.max_yaw_deg),
+        pose_random.Uniform(-options.max_pitch_deg, options.max_pitch_deg),
+        pose_random.Uniform(-options.max_roll_deg, options.max_roll_deg);
+  }
+  const Eigen::Vector3d ypr_rad = yaw_pitch_roll_deg * M_PI / 180.0;
   Sim3 camera_from_canonical;
-  camera_from_canonical.rotation = Eigen::AngleAxisd(angle_deg * M_PI / 180.0, axis).toRotationMatrix();
+  camera_from_canonical.rotation = Eigen::AngleAxisd(angle_deg * M_PI / 180.0, axis).toRotationMatrix() *
+                                   Eigen::AngleAxisd(ypr_rad(0), Eigen::Vector3d::UnitY()).toRotationMatrix() *
+                                   Eigen::AngleAxisd(ypr_rad(1), Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                                   Eigen::AngleAxisd(ypr_rad(2), Eigen::Vector3d::UnitZ()).toRotationMatrix();
   const Eigen::Vector3d target =
       jitter - Eigen::Vector3d(0, 0, options.scanner.distance_mm + (scene.measures.front_z - centre.z()));
   camera_from_canonical.translation = target - camera_from_canonical.rotation * centre;
@@ -405,6 +425,11 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
         {"template_vertices_visible", visible}}}};
   if (options.scanner.spike_fraction > 0.0) {
     result.parameters["counts"]["spike_pixels"] = range_scan.spike_pixels;
+  }
+  if (turned) {
+    result.parameters["pose"]["max_yaw_pitch_roll_deg"] = {options.max_yaw_deg, options.max_pitch_deg,
+                                                           options.max_roll_deg};
+    result.parameters["pose"]["yaw_pitch_roll_deg"] = ToJson(yaw_pitch_roll_deg);
   }
   return result;
 }

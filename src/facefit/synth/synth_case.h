@@ -101,6 +101,12 @@ struct CaseOptions {
   // The head is turned by a uniform angle in [0, max_rotation_deg] about a uniform random axis
   // through the face's centre. Default 30. In [0, 180].
   double max_rotation_deg = 30.0;
+  // Then a turn by uniform yaw (about +y), pitch (about +x) and roll (about +z) in [-max, max]
+  // degrees each, applied to the canonical face before the random-axis turn. Defaults 0 (none).
+  // Each in [0, 90].
+  double max_yaw_deg = 0.0;
+  double max_pitch_deg = 0.0;
+  double max_roll_deg = 0.0;
   // The face's centre is shifted from the camera's axis (and along it) by a uniform amount in
   // [-max_translation_mm, max_translation_mm] per axis. Default 20. In [0, 10000].
   double max_translation_mm = 20.0;

@@ -253,5 +253,45 @@ TEST(EstimateSimilarityPointToPlane, NeverRaisesTheCost) {
   EXPECT_LE(PointToPlaneCost(source, target, normals, weights, pose), before);
 }
 
+// keep_plane: a start that maps the source's plane onto the target plane, and a truth that keeps
+// it (a rotation about its normal, a shift within it, a scale about one of its points), is
+// recovered exactly, and the plane stays put at every step however the pairs pull.
+TEST(EstimateSimilarityPointToPlane, KeepPlaneRecoversAPlaneKeepingTruthAndKeepsThePlane) {
+  std::mt19937 rng(16);
+  const Eigen::Vector3d normal = Eigen::Vector3d(1.0, 0.2, -0.3).normalized();
+  const Eigen::Vector3d point(0.5, -1.0, 2.0);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Points source = RandomPoints(80, &rng);
+    const Points normals = RandomUnitVectors(80, &rng);
+    // truth = start moved by a plane-keeping motion about `point`.
+    Sim3 start;
+    start.translation = Eigen::Vector3d(0.3, 0.1, -0.2);
+    Sim3 keep;
+    keep.scale = 1.2;
+    keep.rotation = Eigen::AngleAxisd(0.3, normal).toRotationMatrix();
+    keep.translation = point - keep.scale * keep.rotation * point + 0.4 * normal.unitOrthogonal();
+    const Sim3 truth = keep * start;
+    PointToPlaneSolveOptions options;
+    options.max_steps = 100;
+    options.keep_plane = true;
+    options.plane_normal = normal;
+    options.plane_point = point;
+    Sim3 estimate = start;
+    ASSERT_TRUE(EstimateSimilarityPointToPlane(source, truth.Apply(source), normals,
+                                               Eigen::VectorXd::Ones(80), options, &estimate));
+    ExpectSameSimilarity(truth, estimate, kExactTolerance);
+
+    // Pairs that pull off the plane (a tilted truth): the result still keeps it.
+    Sim3 tilted = truth;
+    tilted.rotation = Eigen::AngleAxisd(0.2, normal.unitOrthogonal()).toRotationMatrix() * truth.rotation;
+    estimate = start;
+    ASSERT_TRUE(EstimateSimilarityPointToPlane(source, tilted.Apply(source), normals,
+                                               Eigen::VectorXd::Ones(80), options, &estimate));
+    const Sim3 motion = estimate * start.Inverse();
+    EXPECT_NEAR((motion.rotation * normal).dot(normal), 1.0, kExactTolerance);
+    EXPECT_NEAR(normal.dot(motion * point - point), 0.0, kExactTolerance);
+  }
+}
+
 }  // namespace
 }  // namespace facefit

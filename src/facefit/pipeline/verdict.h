@@ -1,0 +1,93 @@
+#pragma once
+// A quality verdict on every fit, so that a user with a thousand scans knows which ten to look
+// at: "ok", or "suspect" with the reasons. Each reason is one measure of the fit against a
+// bound; every measure is unit-free (lengths over the template size h, the aligned template's
+// RMS radius), so one set of bounds serves any scan unit and template.
+//
+//   accepted fraction   template vertices with an accepted final pair (too few: the template
+//                       hangs off the scan, or the scan is not a face);
+//   rms                 RMS over accepted final pairs / h (the fit does not reach the surface);
+//   core coverage       accepted fraction over the template's core, the vertices farthest from
+//                       its outer boundary, less those on its eye and mouth openings (nose,
+//                       eyes, mouth, brow: a fit that lost them has lost the face, however much
+//                       cheek it covers);
+//   asymmetry           left-right imbalance of the residual distances over the template's
+//                       mirror vertex pairs in its core (mirror_plane.h), |mean_L d - mean_R d|
+//                       / h: a turned pose leaves one half farther from the scan than the other
+//                       (absolute, not over the mean: an asymmetric expression fitted to 0.1 %
+//                       of h is not suspect);
+//   pose drift          mean motion / h of the template's vertices between the fit's pose (the
+//                       similarity that best maps the template onto the fitted vertices, over
+//                       accepted ones) and the pose the fit started from: the fit had to carry a
+//                       rotation, scale or shift that the alignment got wrong;
+//   deformation         mean distance / h of the fitted vertices from that similarity of the
+//                       template: how far the face is from the template's shape (a sphere, a
+//                       plane or a torso needs far more than any face);
+//   alignment           the alignment's own warning, when it gave one.
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "facefit/geometry/sim3.h"
+#include "facefit/mesh/mesh.h"
+#include "facefit/pipeline/fit.h"
+
+namespace facefit {
+
+struct VerdictOptions {
+  // Bounds of the measures in the file comment; a measure beyond its bound is a reason. The
+  // defaults sit just outside what bench-align's 32 whole heads gave with a pose penalty under
+  // 1 mm (accepted 0.52-0.60, rms 0.002-0.0034 h, core 0.59-0.70, pose drift <= 0.03 h but one
+  // 0.058, deformation 0.029-0.070), with room for noisier scanners (rms) and smaller scans
+  // (coverage): they catch gross failures, not every pose off by a degree.
+  double min_accepted_fraction = 0.4;  // In [0, 1].
+  double max_rms = 0.01;               // Over h, >= 0.
+  double min_core_coverage = 0.5;      // In [0, 1].
+  double max_asymmetry = 0.002;        // Over h, >= 0.
+  double max_pose_drift = 0.03;        // Over h, >= 0.
+  double max_deformation = 0.07;       // Over h, >= 0.
+  // The core: vertices off every boundary whose edge-path distance to the outer boundary loop
+  // (the longest) is at least this fraction of the largest such distance. In (0, 1).
+  // Default 0.4.
+  double core_fraction = 0.4;
+
+  // Throws InputError naming the field when a value is out of range.
+  void Check() const;
+};
+
+struct FitVerdict {
+  bool ok = true;
+  std::vector<std::string> reasons;  // Empty when ok; one sentence per failed measure.
+  // The measures (see the file comment); asymmetry is 0 for a template without a mirror plane.
+  double accepted_fraction = 0.0;
+  double rms = 0.0;
+  double core_coverage = 0.0;
+  double asymmetry = 0.0;
+  double pose_drift = 0.0;
+  double deformation = 0.0;
+  // Parts of the pose drift: the rotation (degrees) and the relative scale change between the
+  // two poses.
+  double drift_rotation_deg = 0.0;
+  double drift_scale = 0.0;
+};
+
+// What JudgeFit needs of a template, computed once for many fits: its core and its mirror
+// vertex pairs.
+struct VerdictTemplate {
+  std::vector<bool> core;                      // #V.
+  std::vector<std::pair<int, int>> mirror;     // (left, right) vertex pairs; empty: none.
+};
+VerdictTemplate MakeVerdictTemplate(const Mesh& template_mesh, const VerdictOptions& options);
+
+// `fit` started from `scan_from_template`; `alignment_warning` is AlignResult::warning (empty
+// when there is none or the pose was given).
+FitVerdict JudgeFit(const Mesh& template_mesh, const VerdictTemplate& judged,
+                    const Sim3& scan_from_template, const FitResult& fit,
+                    const std::string& alignment_warning, const VerdictOptions& options);
+
+// {"status": "ok" | "suspect", "reasons": [...], "measures": {...}, "bounds": {...}}.
+nlohmann::json VerdictToJson(const FitVerdict& verdict, const VerdictOptions& options);
+
+}  // namespace facefit
