@@ -12,7 +12,8 @@
 #                 fit power laws t = a n^b to the times (least squares on log t, log n).
 #   5. real data  `facefit bench-fit` on ../shared/data (MeshMonk, ICT-FaceKit, demoFace), and
 #                 on 8 whole heads of other people (ict-head) from the exact and SICP's pose,
-#                 with the pose penalty;
+#                 with the pose penalty; `facefit bench-transfer` (expression transfer: exactness,
+#                 speed, 8 heads);
 #                 skipped with a message when the folder is absent.
 #   6. robust     every robust loss at several scales on scans with outliers (hair without
 #                 dropout, a background wall close behind the head, extra noise, range-scanner
@@ -113,11 +114,14 @@ if [[ -d "$data_dir/meshmonk" && -d "$data_dir/ict-face" ]]; then
   if [[ -d "$data_dir/ict-head" ]]; then
     run heads bench-fit --bench_fit_sets=head --bench_fit_cases=8 --bench_fit_poses=exact,sicp \
       --bench_fit_solvers=closed_form --bench_fit_energies=paper
+    run transfer bench-transfer --bench_transfer_heads=8 --bench_transfer_data_dir="$data_dir"
   else
     echo "whole heads: skipped, $data_dir/ict-head is absent" > "$work/heads.out"
+    echo "expression transfer: skipped, $data_dir/ict-head is absent" > "$work/transfer.out"
   fi
 else
   echo "whole heads: skipped with the rest of the real data" > "$work/heads.out"
+  echo "expression transfer: skipped with the rest of the real data" > "$work/transfer.out"
   echo "real data: skipped, $data_dir (meshmonk/, ict-face/) is absent" > "$work/real.out"
 fi
 fi
@@ -314,6 +318,12 @@ if sections_all:
     emit("```")
     emit(text("heads.out"))
     emit("```")
+    emit()
+    emit("Expression transfer (`bench-transfer`): exactness, speed, and 8 whole heads fitted from "
+         "facefit's own pose, each of the 57 ICT expressions transferred and compared with the "
+         "person wearing it:")
+    emit()
+    emit(text("transfer.out"))
     emit()
 
 # 6. robust losses

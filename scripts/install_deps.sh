@@ -4,9 +4,14 @@ set -euo pipefail
 
 packages=(cmake make g++ pkg-config libceres-dev libeigen3-dev libgoogle-glog-dev libgflags-dev
           libnanoflann-dev libtinyobjloader-dev libgtest-dev libsuitesparse-dev libstb-dev
-          nlohmann-json3-dev zlib1g-dev)
+          nlohmann-json3-dev zlib1g-dev libtinygltf-dev)
 if [[ "${FACEFIT_WITH_CLANG:-0}" == 1 ]]; then
   packages+=(clang libclang-rt-14-dev)
+fi
+
+# Node runs the npm test tooling below; Debian's nodejs and npm only when the machine has none.
+if ! command -v node > /dev/null || ! command -v npm > /dev/null; then
+  packages+=(nodejs npm)
 fi
 
 missing=()
@@ -15,10 +20,25 @@ for package in "${packages[@]}"; do
     missing+=("$package")
   fi
 done
-[[ ${#missing[@]} -eq 0 ]] && exit 0
+if [[ ${#missing[@]} -gt 0 ]]; then
+  echo "install_deps: installing ${missing[*]}"
+  sudo=""
+  if [[ $(id -u) -ne 0 ]]; then sudo="sudo"; fi
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
 
-echo "install_deps: installing ${missing[*]}"
-sudo=""
-if [[ $(id -u) -ne 0 ]]; then sudo="sudo"; fi
-$sudo apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# Test tooling from npm, pinned by tests/tools/package-lock.json (the Khronos glTF validator). The C++ build
+# never needs it: where the registry is unreachable the tests that use it say why they did not
+# run (and fail instead under FACEFIT_REQUIRE_NODE_TOOLS=1, as CI sets). `npm ci` reruns only when
+# the lock file is newer than node_modules' copy of it.
+tools="$(cd "$(dirname "$0")/.." && pwd)/tests/tools"
+if [[ -f "$tools/package-lock.json" ]]; then
+  installed="$tools/node_modules/.package-lock.json"
+  if [[ ! -f "$installed" || "$tools/package-lock.json" -nt "$installed" ]]; then
+    echo "install_deps: npm ci in tests/tools (test tooling)"
+    if ! (cd "$tools" && npm ci --no-audit --no-fund --loglevel=error); then
+      echo "install_deps: npm ci failed; the glTF validator tests will report that they did not run"
+    fi
+  fi
+fi

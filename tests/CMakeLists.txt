@@ -8,6 +8,7 @@ target_include_directories(facefit_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(facefit_test_support PUBLIC facefit_mesh GTest::gtest_main)
 target_compile_definitions(facefit_test_support PRIVATE
   FACEFIT_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+  FACEFIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   FACEFIT_BINARY="$<TARGET_FILE:facefit>")
 
 set(facefit_test_lib_util facefit_util)

@@ -153,6 +153,8 @@ HeadCase MakeHeadCase(const HeadModel& model, const Mesh& template_mesh, std::ui
   case_options.unit = units[unit_random.UniformInt(3)];
 
   HeadCase result;
+  result.head = head.positions;
+  result.axis_scale = axis_scale;
   result.scan_case = MakeScanCase(scene, case_options, seed);
   Mesh& truth = result.scan_case.ground_truth;
   truth.positions.conservativeResize(template_vertices, 3);

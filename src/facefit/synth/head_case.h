@@ -62,6 +62,11 @@ struct HeadCase {
   // coordinates before the identity's anisotropic scale (so not the template's true pose).
   ScanCase scan_case;
   std::string description;  // "identity, scale (x,y,z), expressions, yaw/pitch/roll, unit".
+  // The person as scanned, in the model's coordinates (#V by 3, the whole head): identity,
+  // expressions, then the per-axis scale `axis_scale`. A similarity maps it onto the ground
+  // truth (the scan's frame), so the same person wearing an offset o is head + o * diag(axis_scale).
+  Points head;
+  Eigen::Vector3d axis_scale = Eigen::Vector3d::Ones();
 };
 
 // The person, pose and scan drawn from `seed`; `template_vertices` (the template's vertex
