@@ -4,15 +4,19 @@
 //      hair, ears, neck, shoulders, holes, noise and colour, in centimetres under a random
 //      rotation and translation (so scan_from_template is a true similarity, scale 0.1);
 //   2. Align (SICP behind a global search), 3. Fit (thin shell, annealed);
-//   4. the run directory (render/report.h's convention) and its HTML report, and the headline
+//   4. a personal rig: the face model's expressions made for the template carried onto the fit
+//      by deformation transfer (rig.glb), measured against the scanned person wearing them;
+//   5. the run directory (render/report.h's convention) and its HTML report, and the headline
 //      numbers against the known truth.
 // With the shared data folder present, the same is done on MeshMonk's real demoFace scan.
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -22,14 +26,18 @@
 #include "apps/flags_sicp.h"
 #include "apps/flags_report.h"
 #include "apps/run_report.h"
+#include "facefit/io/gltf.h"
+#include "facefit/io/image.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/pipeline/align.h"
+#include "facefit/pipeline/expressions.h"
 #include "facefit/pipeline/fit.h"
 #include "facefit/render/report.h"
 #include "facefit/synth/face_model.h"
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "solvers/closed_form/umeyama.h"
 
 DEFINE_int32(demo_template_vertices, 6000,
              "Vertices of the demo's synthetic template (500..200000); more is slower.");
@@ -56,11 +64,14 @@ std::string Seconds(double seconds) {
   return buffer;
 }
 
+// What a run adds to its report after the fit (figures written into the run directory).
+using AfterFit = std::function<std::vector<Figure>(const AlignResult&, const FitResult&)>;
+
 // Align, fit and report one run; `run_dir` already holds the scan side (scan, truth). Returns
 // the report's summary.
 RunSummary AlignFitReport(const std::string& run_dir, const Mesh& template_mesh, const Mesh& scan,
                           const std::vector<std::pair<std::string, std::string>>& flags,
-                          const ReportOptions& report_options) {
+                          ReportOptions report_options, const AfterFit& after_fit = nullptr) {
   const SicpOptions sicp = SicpOptionsFromFlags();
   std::cout << "  align (SICP, init=" << ToString(sicp.init) << ") ..." << std::flush;
   const AlignResult align = Align(template_mesh, scan, sicp);
@@ -74,6 +85,11 @@ RunSummary AlignFitReport(const std::string& run_dir, const Mesh& template_mesh,
   const FitResult fit = Fit(template_mesh, scan, align.scan_from_template, fit_options);
   std::cout << " RMS " << fit.rms << ", " << static_cast<int>(100 * fit.accepted_fraction + 0.5)
             << " % of vertices matched, " << Seconds(fit.seconds) << std::endl;
+  if (after_fit) {
+    const std::vector<Figure> figures = after_fit(align, fit);
+    report_options.extra_figures.insert(report_options.extra_figures.end(), figures.begin(),
+                                        figures.end());
+  }
 
   const auto start = std::chrono::steady_clock::now();
   const RunSummary summary =
@@ -82,6 +98,80 @@ RunSummary AlignFitReport(const std::string& run_dir, const Mesh& template_mesh,
                          report_options);
   std::cout << "  report " << Seconds(SecondsSince(start)) << std::endl;
   return summary;
+}
+
+// Step 4: the face model's expressions (made for the template, the mean face) transferred onto
+// the fit, written as D/rig.glb, and compared with the scanned person wearing each of them (the
+// model's expression on that identity, in the scan's frame: exact ground truth). Returns the
+// report's figure: four of the expressions, front view.
+std::vector<Figure> TransferOntoFit(const std::string& run_dir, const FaceModel& model,
+                                    const FaceIdentity& identity, const ScanCase& scan_case,
+                                    double mm_per_unit, const ReportOptions& options,
+                                    const AlignResult& align, const FitResult& fit) {
+  ExpressionSet set;
+  for (const std::string& name : ExpressionNames()) {
+    set.names.push_back(name);
+    set.shapes.push_back(model.Generate(FaceIdentity::Mean(), {{name, 1.0}}));
+  }
+  const TransferRun run =
+      TransferExpressions(model.template_mesh(), set, fit.fitted, DeformationTransferOptions());
+  // The person's neutral maps onto the ground truth by the case's similarity (exactly).
+  const Points person = model.Generate(identity);
+  const int n = static_cast<int>(person.rows());
+  Sim3 scan_from_person;
+  CHECK(EstimateSimilarityPointToPoint(person, scan_case.ground_truth.positions,
+                                       Eigen::VectorXd::Ones(n), ScaleBounds(), true,
+                                       &scan_from_person));
+  CHECK_LT((scan_from_person.Apply(person) - scan_case.ground_truth.positions).cwiseAbs().maxCoeff(),
+           1e-9 * scan_from_person.scale * (person.colwise().maxCoeff() - person.colwise().minCoeff()).norm())
+      << "the case's identity is not the seed's";
+  const auto mean_error = [&](const Points& a, const Points& b) {
+    return (a - b).rowwise().norm().mean() * mm_per_unit;
+  };
+  const double neutral_error = mean_error(fit.fitted.positions, scan_case.ground_truth.positions);
+  double transferred_error = 0.0;
+  for (size_t e = 0; e < set.names.size(); ++e) {
+    const Points wearing = scan_from_person.Apply(model.Generate(identity, {{set.names[e], 1.0}}));
+    transferred_error += mean_error(run.shapes[e], wearing) / set.names.size();
+  }
+  MorphRig rig;
+  rig.base = fit.fitted;
+  rig.target_names = set.names;
+  rig.targets = run.shapes;
+  rig.metres_per_unit = 0.001 * mm_per_unit;
+  WriteRigGlb((fs::path(run_dir) / "rig.glb").string(), rig);
+  std::cout << "  rig: " << set.names.size() << " expressions transferred onto the fit in "
+            << Seconds(run.setup_seconds + run.transfer_seconds) << "; against the person wearing them "
+            << transferred_error << " mm mean (the neutral fit: " << neutral_error << " mm); "
+            << (fs::path(run_dir) / "rig.glb").string() << std::endl;
+
+  Figure figure;
+  figure.section = "Expressions";
+  figure.title = "Expressions of the template transferred onto the fit (rig.glb)";
+  const ViewFrame frame = options.template_frame.Rotated(align.scan_from_template.rotation);
+  fs::create_directories(fs::path(run_dir) / "figures");
+  for (const char* name : {"jaw_open", "smile_left", "brow_raise", "pucker"}) {
+    const size_t e = std::find(set.names.begin(), set.names.end(), name) - set.names.begin();
+    if (e == set.names.size()) continue;
+    Mesh wearing = fit.fitted;
+    wearing.positions = run.shapes[e];
+    wearing.colors.resize(0, 3);
+    wearing.normals.resize(0, 3);
+    const std::string image = std::string("figures/expression_") + name + ".png";
+    WritePng((fs::path(run_dir) / image).string(),
+             ShadedPicture(wearing, frame, View::kFront, options.pictures));
+    figure.images.push_back(image);
+  }
+  std::ostringstream caption;
+  caption.precision(3);
+  caption << "jaw_open, smile_left, brow_raise, pucker: deformation transfer (method.md section 4) "
+             "of the face model's expressions, made for the template, onto this fit. Against the "
+             "scanned person wearing them (exact ground truth), the "
+          << set.names.size() << " expressions are " << transferred_error
+          << " mm off on average; the neutral fit is " << neutral_error
+          << " mm off. rig.glb holds the fit with every expression as a named morph target.";
+  figure.caption = caption.str();
+  return {figure};
 }
 
 std::string DataDir() {
@@ -163,8 +253,14 @@ int RunDemo(const std::vector<std::string>& positional) {
         {"demo_template_vertices", std::to_string(FLAGS_demo_template_vertices)},
         {"template", (fs::path(synth_dir) / "template.obj").string()},
         {"scan", (fs::path(synth_dir) / "scan.ply").string()}};
-    const RunSummary synthetic = AlignFitReport(synth_dir, model.template_mesh(), scan_case.scan,
-                                                synth_flags, report_options);
+    const FaceIdentity identity = SynthIdentity(SynthFaceOptions(), FLAGS_seed);
+    const double mm_per_unit = 1.0 / case_options.ScanUnitsPerMm();
+    const RunSummary synthetic = AlignFitReport(
+        synth_dir, model.template_mesh(), scan_case.scan, synth_flags, report_options,
+        [&](const AlignResult& align, const FitResult& fit) {
+          return TransferOntoFit(synth_dir, model, identity, scan_case, mm_per_unit,
+                                 report_options, align, fit);
+        });
     runs.emplace_back("synthetic", "Synthetic face, seed " + std::to_string(FLAGS_seed) + " (ground truth known)");
     std::cout << FormatRunSummary(synthetic) << std::flush;
   } else {

@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "facefit/io/gltf.h"
 #include "facefit/io/image.h"
 #include "support/test_data.h"
 
@@ -84,6 +85,18 @@ TEST(Demo, RunsThePipelineAndWritesARealReport) {
   EXPECT_GT(width, 0.0);
   EXPECT_LT(metrics["vertex_error"]["mean"].get<double>(), 0.10 * width) << metrics.dump();
   EXPECT_LT(metrics["alignment_error"]["rotation_deg"].get<double>(), 10.0) << metrics.dump();
+
+  // The rig: every face-model expression on the fit, near the person wearing it. A transfer that
+  // fails (a wrong frame, a lost gauge) is many mm off; a working one adds well under 0.5 mm to
+  // the neutral fit's error (0.01 mm seen).
+  const MorphRig rig = ReadRigGlb((run / "rig.glb").string());
+  EXPECT_EQ(rig.targets.size(), 10u);
+  EXPECT_EQ(html.find("expression_jaw_open.png") != std::string::npos, true);
+  std::smatch numbers;
+  ASSERT_TRUE(std::regex_search(out, numbers,
+                                std::regex("wearing them ([0-9.]+) mm mean \\(the neutral fit: ([0-9.]+) mm\\)")))
+      << out;
+  EXPECT_LT(std::stod(numbers[1]) - std::stod(numbers[2]), 0.5) << out;
 }
 
 TEST(Demo, RunsOnTheRealScanWhenTheDataIsThere) {
