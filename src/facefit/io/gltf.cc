@@ -3,6 +3,7 @@
 #include <glog/logging.h>
 #include <tiny_gltf.h>
 
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -77,6 +78,11 @@ std::vector<float> FloatData(const tinygltf::Model& model, int index, int compon
   if (accessor.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT ||
       tinygltf::GetNumComponentsInType(accessor.type) != components || accessor.bufferView < 0) {
     ThrowExpected(path, what + " as float x" + std::to_string(components), "another layout");
+  }
+  if (accessor.bufferView >= static_cast<int>(model.bufferViews.size()) ||
+      model.bufferViews[accessor.bufferView].buffer < 0 ||
+      model.bufferViews[accessor.bufferView].buffer >= static_cast<int>(model.buffers.size())) {
+    ThrowExpected(path, what + " in an existing buffer view", "an index past the end");
   }
   const tinygltf::BufferView& view = model.bufferViews[accessor.bufferView];
   const std::vector<unsigned char>& data = model.buffers[view.buffer].data;
@@ -243,11 +249,12 @@ MorphRig ReadRigGlb(const std::string& path) {
         FloatData(model, attribute(primitive.attributes, kTemplateVertex), 1, path, kTemplateVertex);
     num_vertices = 0;
     for (size_t v = 0; v < n; ++v) {
-      vertex_of[v] = static_cast<int>(index[v]);
-      if (!(index[v] >= 0.0f) || vertex_of[v] != index[v]) {
-        ThrowExpected(path, std::string(kTemplateVertex) + " non-negative integers",
+      // Range first: casting a NaN or a float past int's range is undefined.
+      if (!(index[v] >= 0.0f && index[v] < 16777216.0f) || std::floor(index[v]) != index[v]) {
+        ThrowExpected(path, std::string(kTemplateVertex) + " integers in [0, 2^24)",
                       std::to_string(index[v]));
       }
+      vertex_of[v] = static_cast<int>(index[v]);
       num_vertices = std::max(num_vertices, vertex_of[v] + 1);
     }
   } else {
@@ -255,13 +262,19 @@ MorphRig ReadRigGlb(const std::string& path) {
   }
 
   MorphRig rig;
-  rig.base.positions.resize(num_vertices, 3);
+  rig.base.positions = Points::Zero(num_vertices, 3);
   for (size_t v = 0; v < n; ++v) {
     for (int c = 0; c < 3; ++c) rig.base.positions(vertex_of[v], c) = positions[3 * v + c];
   }
+  if (primitive.indices >= static_cast<int>(model.accessors.size())) {
+    ThrowExpected(path, "an accessor for the indices", "an index past the end");
+  }
   const tinygltf::Accessor& index_accessor = model.accessors[primitive.indices];
   if (index_accessor.count % 3 != 0 || index_accessor.bufferView < 0 ||
-      index_accessor.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) {
+      index_accessor.bufferView >= static_cast<int>(model.bufferViews.size()) ||
+      index_accessor.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT ||
+      model.bufferViews[index_accessor.bufferView].buffer < 0 ||
+      model.bufferViews[index_accessor.bufferView].buffer >= static_cast<int>(model.buffers.size())) {
     ThrowExpected(path, "unsigned int triangle indices", "another index layout");
   }
   const tinygltf::BufferView& view = model.bufferViews[index_accessor.bufferView];
