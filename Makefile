@@ -1,6 +1,9 @@
 # facefit: `make demo` and `make test` work on a fresh Debian 12 machine (they install what is missing).
 BUILD_DIR ?= build
 SANITIZE_DIR ?= build-sanitize
+# -O1 and line tables only: ASan's recommended level, with file:line in every report, at half
+# the compile time of -O2 -g (the sanitizer build is CI's longest step).
+SANITIZE_OPT ?= -O1 -g1 -DNDEBUG
 JOBS ?= $(shell nproc)
 DEMO_DIR ?= demo_out
 
@@ -25,7 +28,8 @@ bench: build
 	@bash scripts/bench.sh $(BUILD_DIR)
 
 test-sanitize: deps
-	@cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACEFIT_SANITIZE=ON > /dev/null
+	@cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$(SANITIZE_OPT)" -DFACEFIT_SANITIZE=ON > /dev/null
 	@cmake --build $(SANITIZE_DIR) -j $(JOBS)
 	@cd $(SANITIZE_DIR) && ctest --output-on-failure -j $(JOBS)
 
