@@ -323,7 +323,9 @@ if sections_all:
          "facefit's own pose, each of the 57 ICT expressions transferred and compared with the "
          "person wearing it:")
     emit()
-    emit(text("transfer.out"))
+    # Its own headings sit two levels down, under this section's.
+    for line in text("transfer.out").splitlines():
+        emit("##" + line if line.startswith("#") else line)
     emit()
 
 # 6. robust losses
