@@ -4,6 +4,7 @@
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/Sparse>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -25,6 +26,19 @@ Operator FrameDifferences() {
   Operator d;
   d << -1, -1, -1, 1, 0, 0, 0, 1, 0, 0, 0, 1;
   return d;
+}
+
+// V~ of triangle t on the expression. A collapsed expression triangle has no fourth vertex;
+// its frame keeps the two edges and drops the normal part (the gradient flattens the triangle,
+// as the expression does).
+Eigen::Matrix3d ExpressionFrame(const Points& expression, const Eigen::Vector3i& t) {
+  Eigen::Matrix3d frame;
+  frame.col(0) = Row(expression, t(1)) - Row(expression, t(0));
+  frame.col(1) = Row(expression, t(2)) - Row(expression, t(0));
+  const Eigen::Vector3d n = frame.col(0).cross(frame.col(1));
+  const double length = n.norm();
+  frame.col(2) = length > 0.0 ? Eigen::Vector3d(n / std::sqrt(length)) : Eigen::Vector3d::Zero();
+  return frame;
 }
 
 double Seconds(std::chrono::steady_clock::time_point start) {
@@ -56,12 +70,9 @@ TransferTerms MakeTransferTerms(const Mesh& source_neutral, const Mesh& target,
       s[k] = Row(source_neutral.positions, t(k));
       p[k] = Row(target.positions, t(k));
     }
-    if (!(TriangleShapeQuality(s[0], s[1], s[2]) >= options.min_triangle_quality &&
-          TriangleShapeQuality(p[0], p[1], p[2]) >= options.min_triangle_quality &&
-          TriangleShapeQuality(s[0], s[1], s[2]) > 0.0 &&
-          TriangleShapeQuality(p[0], p[1], p[2]) > 0.0)) {
-      continue;
-    }
+    const double quality =
+        std::min(TriangleShapeQuality(s[0], s[1], s[2]), TriangleShapeQuality(p[0], p[1], p[2]));
+    if (!(quality >= options.min_triangle_quality && quality > 0.0)) continue;
     terms.kept.push_back(j);
     terms.operators.push_back(d * TriangleFrame(p[0], p[1], p[2]).inverse());
     terms.weights.push_back(options.area_weighted ? 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm()
@@ -115,17 +126,8 @@ std::vector<Eigen::Matrix3d> TargetGradients(const TransferTerms& terms,
   std::vector<Eigen::Matrix3d> gradients(terms.kept.size());
   for (size_t k = 0; k < terms.kept.size(); ++k) {
     const Eigen::Vector3i t = terms.triangles.row(terms.kept[k]).transpose();
-    Eigen::Vector3d e[3];
-    for (int c = 0; c < 3; ++c) e[c] = Row(source_expression, t(c));
-    // A collapsed expression triangle has no fourth vertex; its frame keeps the two edges and
-    // drops the normal part (the gradient flattens the triangle, as the expression does).
-    Eigen::Matrix3d deformed;
-    deformed.col(0) = e[1] - e[0];
-    deformed.col(1) = e[2] - e[0];
-    const Eigen::Vector3d n = deformed.col(0).cross(deformed.col(1));
-    const double length = n.norm();
-    deformed.col(2) = length > 0.0 ? Eigen::Vector3d(n / std::sqrt(length)) : Eigen::Vector3d::Zero();
-    gradients[k] = r * deformed * terms.source_inverse_frames[k] * r.transpose();
+    gradients[k] = r * ExpressionFrame(source_expression, t) * terms.source_inverse_frames[k] *
+                   r.transpose();
   }
   return gradients;
 }
@@ -263,14 +265,7 @@ Eigen::MatrixXd DeformationTransfer::RightSide(const Points& source_expression,
   Points assembled = Points::Zero(solver_->num_unknowns, 3);  // Row-major: rows are scattered.
   for (size_t k = 0; k < num_kept; ++k) {
     const Eigen::Vector3i t = terms_.triangles.row(terms_.kept[k]).transpose();
-    Eigen::Matrix3d frame;  // V~' (the expression's frame, by rows).
-    frame.row(0) = source_expression.row(t(1)) - source_expression.row(t(0));
-    frame.row(1) = source_expression.row(t(2)) - source_expression.row(t(0));
-    const Eigen::RowVector3d n = frame.row(0).cross(frame.row(1));
-    const double length = n.norm();
-    // A collapsed expression triangle flattens: no normal part (as TargetGradients).
-    frame.row(2) = length > 0.0 ? Eigen::RowVector3d(n / std::sqrt(length))
-                                : Eigen::RowVector3d::Zero();
+    const Eigen::Matrix3d frame = ExpressionFrame(source_expression, t).transpose();  // V~'.
     if (frames != nullptr) (*frames)[k] = frame;
     const Eigen::Matrix3d local = solver_->reduced_rhs_operator[k] * frame;
     for (int a = 0; a < 3; ++a) {
