@@ -4,9 +4,11 @@
 //      hair, ears, neck, shoulders, holes, noise and colour, in centimetres under a random
 //      rotation and translation (so scan_from_template is a true similarity, scale 0.1);
 //   2. Align (SICP behind a global search), 3. Fit (thin shell, annealed);
-//   4. a personal rig: the face model's expressions made for the template carried onto the fit
+//   4. the scan's texture on the fit (eq. 6) and baked into the template's UV layout (texture/),
+//      measured against the person's true colours;
+//   5. a personal rig: the face model's expressions made for the template carried onto the fit
 //      by deformation transfer (rig.glb), measured against the scanned person wearing them;
-//   5. the run directory (render/report.h's convention) and its HTML report, and the headline
+//   6. the run directory (render/report.h's convention) and its HTML report, and the headline
 //      numbers against the known truth.
 // With the shared data folder present, the same is done on MeshMonk's real demoFace scan.
 #include <gflags/gflags.h>
@@ -23,8 +25,9 @@
 #include "apps/command.h"
 #include "apps/flags_common.h"
 #include "apps/flags_fit.h"
-#include "apps/flags_sicp.h"
 #include "apps/flags_report.h"
+#include "apps/flags_sicp.h"
+#include "apps/flags_texture.h"
 #include "apps/run_report.h"
 #include "facefit/io/gltf.h"
 #include "facefit/io/image.h"
@@ -32,6 +35,7 @@
 #include "facefit/pipeline/align.h"
 #include "facefit/pipeline/expressions.h"
 #include "facefit/pipeline/fit.h"
+#include "facefit/pipeline/texture.h"
 #include "facefit/render/report.h"
 #include "facefit/synth/face_model.h"
 #include "facefit/synth/synth_case.h"
@@ -100,14 +104,15 @@ RunSummary AlignFitReport(const std::string& run_dir, const Mesh& template_mesh,
   return summary;
 }
 
-// Step 4: the face model's expressions (made for the template, the mean face) transferred onto
-// the fit, written as D/rig.glb, and compared with the scanned person wearing each of them (the
-// model's expression on that identity, in the scan's frame: exact ground truth). Returns the
-// report's figure: four of the expressions, front view.
+// Step 5: the face model's expressions (made for the template, the mean face) transferred onto
+// the fit, written as D/rig.glb with step 4's atlas, and compared with the scanned person
+// wearing each of them (the model's expression on that identity, in the scan's frame: exact
+// ground truth). Returns the report's figure: four of the expressions, front view.
 std::vector<Figure> TransferOntoFit(const std::string& run_dir, const FaceModel& model,
                                     const FaceIdentity& identity, const ScanCase& scan_case,
                                     double mm_per_unit, const ReportOptions& options,
-                                    const AlignResult& align, const FitResult& fit) {
+                                    const AlignResult& align, const FitResult& fit,
+                                    const Image& atlas) {
   ExpressionSet set;
   for (const std::string& name : ExpressionNames()) {
     set.names.push_back(name);
@@ -139,6 +144,7 @@ std::vector<Figure> TransferOntoFit(const std::string& run_dir, const FaceModel&
   rig.target_names = set.names;
   rig.targets = run.shapes;
   rig.metres_per_unit = 0.001 * mm_per_unit;
+  rig.texture = atlas;
   WriteRigGlb((fs::path(run_dir) / "rig.glb").string(), rig);
   std::cout << "  rig: " << set.names.size() << " expressions transferred onto the fit in "
             << Seconds(run.setup_seconds + run.transfer_seconds) << "; against the person wearing them "
@@ -172,6 +178,35 @@ std::vector<Figure> TransferOntoFit(const std::string& run_dir, const FaceModel&
           << " mm off. rig.glb holds the fit with every expression as a named morph target.";
   figure.caption = caption.str();
   return {figure};
+}
+
+// Step 4: the scan's texture reconstructed on the fit (eq. 6, the fit's factorisation) and baked
+// into the template's UV layout, in D/texture/; its colour error against the person's true
+// colours on the vertices the scan measured. Returns the report's Texture figures.
+std::vector<Figure> TextureOntoFit(const std::string& run_dir, const ScanCase& scan_case,
+                                   const ReportOptions& options, const AlignResult& align,
+                                   const FitResult& fit, Image* atlas) {
+  // The written case (scan.ply naming scan_texture.png) is what a user would texture from.
+  const Mesh scan = ReadMesh((fs::path(run_dir) / "scan.ply").string());
+  const ScanAppearance appearance(scan, "scan.ply", TextureOptionsFromFlags());
+  const TextureRun run = TextureOfFit((fs::path(run_dir) / "texture").string(), fit, appearance,
+                                      scan, ShellFitOptionsFromFlags(), TextureOptionsFromFlags());
+  double error = 0.0;
+  int measured = 0;
+  for (int i = 0; i < fit.fitted.num_vertices(); ++i) {
+    if (!scan_case.ground_truth_visible[i]) continue;
+    error += (run.result.colors.row(i) - scan_case.ground_truth.colors.row(i)).cwiseAbs().mean();
+    ++measured;
+  }
+  std::cout << "  texture: " << run.result.num_targets
+            << " vertices coloured from the scan's image, atlas " << run.result.atlas.width
+            << "^2 in " << Seconds(run.result.seconds) << "; against the person's true colours "
+            << 255.0 * error / std::max(1, measured) << " of 255 mean on the " << measured
+            << " measured vertices" << std::endl;
+  *atlas = run.result.atlas;
+  return MakeTextureFigures(run_dir, fit.fitted, scan, run, appearance, {},
+                            options.template_frame.Rotated(align.scan_from_template.rotation),
+                            options.pictures);
 }
 
 std::string DataDir() {
@@ -255,12 +290,18 @@ int RunDemo(const std::vector<std::string>& positional) {
         {"scan", (fs::path(synth_dir) / "scan.ply").string()}};
     const FaceIdentity identity = SynthIdentity(SynthFaceOptions(), FLAGS_seed);
     const double mm_per_unit = 1.0 / case_options.ScanUnitsPerMm();
-    const RunSummary synthetic = AlignFitReport(
-        synth_dir, model.template_mesh(), scan_case.scan, synth_flags, report_options,
-        [&](const AlignResult& align, const FitResult& fit) {
-          return TransferOntoFit(synth_dir, model, identity, scan_case, mm_per_unit,
-                                 report_options, align, fit);
-        });
+    const AfterFit texture_and_rig = [&](const AlignResult& align, const FitResult& fit) {
+      Image atlas;
+      std::vector<Figure> figures =
+          TextureOntoFit(synth_dir, scan_case, report_options, align, fit, &atlas);
+      for (const Figure& figure : TransferOntoFit(synth_dir, model, identity, scan_case,
+                                                  mm_per_unit, report_options, align, fit, atlas)) {
+        figures.push_back(figure);
+      }
+      return figures;
+    };
+    const RunSummary synthetic = AlignFitReport(synth_dir, model.template_mesh(), scan_case.scan,
+                                                synth_flags, report_options, texture_and_rig);
     runs.emplace_back("synthetic", "Synthetic face, seed " + std::to_string(FLAGS_seed) + " (ground truth known)");
     std::cout << FormatRunSummary(synthetic) << std::flush;
   } else {
@@ -296,9 +337,12 @@ int RunDemo(const std::vector<std::string>& positional) {
 
 }  // namespace
 
-FACEFIT_REGISTER_COMMAND("demo", "Run the whole pipeline on a synthetic face (and a real one when present), with a report.",
-                         "[--out_dir=demo_out] [--seed=1] [--demo_real=auto|on|off]",
-                         {"cmd_demo.cc", "flags_report.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc", "out_dir",
-                          "seed"}, RunDemo);
+FACEFIT_REGISTER_COMMAND(
+    "demo",
+    "Run the whole pipeline on a synthetic face (and a real one when present), with a report.",
+    "[--out_dir=demo_out] [--seed=1] [--demo_real=auto|on|off]",
+    {"cmd_demo.cc", "flags_report.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc",
+     "flags_texture.cc", "out_dir", "seed"},
+    RunDemo);
 
 }  // namespace facefit::app

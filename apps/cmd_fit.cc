@@ -20,6 +20,7 @@
 #include "apps/flags_fit.h"
 #include "apps/flags_report.h"
 #include "apps/flags_sicp.h"
+#include "apps/flags_texture.h"
 #include "apps/run_report.h"
 #include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
@@ -27,6 +28,7 @@
 #include "facefit/pipeline/align.h"
 #include "facefit/pipeline/figures.h"
 #include "facefit/pipeline/fit.h"
+#include "facefit/pipeline/texture.h"
 #include "facefit/render/colormap.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
@@ -125,14 +127,24 @@ int RunFit(const std::vector<std::string>& positional) {
   if (!FLAGS_out_metrics.empty()) CheckOutputFolderExists(FLAGS_out_metrics);
   const std::string run_dir = FLAGS_report ? ReportRunDir(FLAGS_out_dir, FLAGS_out_mesh) : "";
   if (FLAGS_report) CheckRunDirOutputs(run_dir, inputs);
-  const ReportOptions report_options = ReportOptionsFromFlags();
+  ReportOptions report_options = ReportOptionsFromFlags();
+  const TextureOptions texture_options = TextureOptionsFromFlags();
 
   ShellFitOptions fit_options = ShellFitOptionsFromFlags();
   fit_options.keep_stage_positions = !FLAGS_save_stages.empty() || FLAGS_report;
   const SicpOptions sicp_options = SicpOptionsFromFlags();
 
   const Mesh template_mesh = ReadMesh(FLAGS_template);
-  const Mesh scan = ReadMesh(FLAGS_scan);
+  Mesh scan = ReadMesh(FLAGS_scan);
+  ApplyScanUvFlags(&scan);
+  // The scan's colours or image are checked before the fit's time is spent.
+  std::unique_ptr<ScanAppearance> appearance;
+  std::vector<int> texture_landmarks;
+  if (!FLAGS_texture_dir.empty()) {
+    appearance = std::make_unique<ScanAppearance>(scan, FLAGS_scan, texture_options);
+    CheckTextureOutputs(FLAGS_texture_dir, inputs, scan);
+    texture_landmarks = TextureLandmarksFromFlags(template_mesh.num_vertices());
+  }
   std::unique_ptr<Sim3> landmark_start;
   if (!FLAGS_scan_landmarks.empty()) {
     fit_options.landmark_vertices = ReadVertexIndexList(FLAGS_template_landmarks);
@@ -193,6 +205,19 @@ int RunFit(const std::vector<std::string>& positional) {
   PrintReport(fit);
   const nlohmann::json verdict = VerdictJson(template_mesh, align, fit, /*print=*/true);
 
+  std::unique_ptr<TextureRun> texture;
+  if (appearance != nullptr) {
+    texture = std::make_unique<TextureRun>(
+        TextureOfFit(FLAGS_texture_dir, fit, *appearance, scan, fit_options, texture_options));
+    if (FLAGS_report) {
+      const std::vector<Figure> figures =
+          MakeTextureFigures(run_dir, fit.fitted, scan, *texture, *appearance, texture_landmarks,
+                             report_options.template_frame.Rotated(scan_from_template.rotation),
+                             report_options.pictures);
+      report_options.extra_figures.insert(report_options.extra_figures.end(), figures.begin(),
+                                          figures.end());
+    }
+  }
   WriteMesh(FLAGS_out_mesh, fit.fitted);
   std::printf("wrote %s", FLAGS_out_mesh.c_str());
   if (!FLAGS_save_stages.empty()) {
@@ -207,6 +232,7 @@ int RunFit(const std::vector<std::string>& positional) {
     metrics["scan_vertices"] = scan.num_vertices();
     metrics["alignment"] = alignment;
     metrics["verdict"] = verdict;
+    if (texture != nullptr) metrics["texture"] = TextureRunToJson(*texture, FLAGS_texture_dir);
     if (!fit_options.landmark_vertices.empty()) {
       metrics["landmarks"] = {{"scan", FLAGS_scan_landmarks},
                               {"template", FLAGS_template_landmarks},
@@ -236,10 +262,10 @@ int RunFit(const std::vector<std::string>& positional) {
 FACEFIT_REGISTER_COMMAND(
     "fit", "Align (SICP) and fit the template onto a scan (thin shell)",
     "--template=T.obj --scan=S.ply --out_mesh=F.obj [--out_metrics=M.json] "
-    "[--transform=X.json] [--save_stages=DIR] [--report [--out_dir=D]] "
+    "[--transform=X.json] [--save_stages=DIR] [--texture_dir=D] [--report [--out_dir=D]] "
     "[--flagfile=configs/paper.flags]",
     {"cmd_fit.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc", "flags_report.cc",
-     "template", "scan", "out_mesh", "out_dir"},
+     "flags_texture.cc", "template", "scan", "out_mesh", "out_dir"},
     RunFit);
 
 }  // namespace facefit::app

@@ -1,12 +1,14 @@
 // facefit rig: a personal blendshape rig from one neutral scan. Aligns and fits the template
 // (as `facefit fit` does, same flags), carries every expression made for the template onto the
 // fit by deformation transfer, and writes one glTF 2.0 binary: the fitted neutral as the base
-// mesh, each expression a named morph target, the template's UVs.
+// mesh, each expression a named morph target, the template's UVs and, when the scan has colours
+// or a texture, its texture baked into them (the atlas of pipeline/texture.h).
 
 #include <gflags/gflags.h>
 
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,6 +16,7 @@
 #include "apps/flags_common.h"
 #include "apps/flags_fit.h"
 #include "apps/flags_sicp.h"
+#include "apps/flags_texture.h"
 #include "apps/flags_transfer.h"
 #include "apps/run_report.h"
 #include "facefit/io/gltf.h"
@@ -22,6 +25,7 @@
 #include "facefit/pipeline/expressions.h"
 #include "facefit/pipeline/fit.h"
 #include "facefit/pipeline/pose_refine.h"
+#include "facefit/pipeline/texture.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
 
@@ -62,7 +66,22 @@ int RunRig(const std::vector<std::string>& positional) {
 
   const Mesh template_mesh = ReadMesh(FLAGS_template);
   const ExpressionSet set = ReadExpressions(files, template_mesh, FLAGS_template);
-  const Mesh scan = ReadMesh(FLAGS_scan);
+  const TextureOptions texture_options = TextureOptionsFromFlags();
+  Mesh scan = ReadMesh(FLAGS_scan);
+  ApplyScanUvFlags(&scan);
+  // The atlas is part of the rig whenever the scan can give one; --texture_dir asks for it (and
+  // the texture files), so there a scan without colours is an error.
+  std::unique_ptr<ScanAppearance> appearance;
+  if (!FLAGS_texture_dir.empty()) {
+    appearance = std::make_unique<ScanAppearance>(scan, FLAGS_scan, texture_options);
+    CheckTextureOutputs(FLAGS_texture_dir, inputs, scan);
+  } else if (scan.has_colors() || scan.has_uvs()) {
+    try {
+      appearance = std::make_unique<ScanAppearance>(scan, FLAGS_scan, texture_options);
+    } catch (const InputError& error) {
+      std::printf("rig: no texture: %s\n", error.what());
+    }
+  }
   std::printf("facefit rig: template %s (%d vertices, %zu expressions), scan %s (%d vertices)\n",
               FLAGS_template.c_str(), template_mesh.num_vertices(), set.names.size(),
               FLAGS_scan.c_str(), scan.num_vertices());
@@ -81,7 +100,13 @@ int RunRig(const std::vector<std::string>& positional) {
 
   const TransferRun transfer = TransferExpressions(template_mesh, set, fit.fitted, transfer_options);
   PrintTransferRun(transfer, static_cast<int>(set.shapes.size()), fit.fitted.num_vertices());
-  WriteRigGlb(FLAGS_out, MakeRig(fit.fitted, set, transfer, metres_per_unit));
+  MorphRig rig = MakeRig(fit.fitted, set, transfer, metres_per_unit);
+  if (appearance != nullptr) {
+    rig.texture =
+        TextureOfFit(FLAGS_texture_dir, fit, *appearance, scan, fit_options, texture_options)
+            .result.atlas;
+  }
+  WriteRigGlb(FLAGS_out, rig);
   std::printf("wrote %s (%zu morph targets)", FLAGS_out.c_str(), set.names.size());
   if (!FLAGS_out_mesh.empty()) {
     WriteMesh(FLAGS_out_mesh, fit.fitted);
@@ -96,9 +121,9 @@ int RunRig(const std::vector<std::string>& positional) {
 FACEFIT_REGISTER_COMMAND(
     "rig", "A personal blendshape rig (.glb) from one neutral scan: fit, then transfer",
     "--template=T.obj --scan=S.ply --expressions=DIR --out=R.glb [--out_mesh=F.obj] "
-    "[--rig_unit=mm] [fit flags]",
+    "[--rig_unit=mm] [--texture_dir=D] [fit flags]",
     {"cmd_rig.cc", "flags_transfer.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc",
-     "template", "scan", "out_mesh"},
+     "flags_texture.cc", "template", "scan", "out_mesh"},
     RunRig);
 
 }  // namespace facefit::app

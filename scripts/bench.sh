@@ -13,8 +13,9 @@
 #   5. real data  `facefit bench-fit` on ../shared/data (MeshMonk, ICT-FaceKit, demoFace), and
 #                 on 8 whole heads of other people (ict-head) from the exact and SICP's pose,
 #                 with the pose penalty; `facefit bench-transfer` (expression transfer: exactness,
-#                 speed, 8 heads);
-#                 skipped with a message when the folder is absent.
+#                 speed, 8 heads); `facefit bench-texture` (colour error and atlas PSNR on
+#                 synthetic faces; time on a 100k-point scan and the Lee Perry-Smith atlas when
+#                 the data is there); skipped with a message when the folder is absent.
 #   6. robust     every robust loss at several scales on scans with outliers (hair without
 #                 dropout, a background wall close behind the head, extra noise, range-scanner
 #                 spikes), mean vertex error against ground truth; configs/robust.flags holds the
@@ -124,6 +125,15 @@ else
   echo "expression transfer: skipped with the rest of the real data" > "$work/transfer.out"
   echo "real data: skipped, $data_dir (meshmonk/, ict-face/) is absent" > "$work/real.out"
 fi
+fi
+
+# --- texture (section 5; its synthetic part needs no shared data) ------------------------------
+if [[ $sections == all ]]; then
+  if [[ -d "$data_dir/ict-face" && -d "$data_dir/lee-perry-smith" ]]; then
+    run texture bench-texture --bench_texture_data_dir="$data_dir" --bench_texture_out_dir="$work/texture"
+  else
+    run texture bench-texture --bench_texture_sets=synthetic --bench_texture_out_dir="$work/texture"
+  fi
 fi
 
 # --- 6. robust losses on scans with outliers ---------------------------------------------------
@@ -326,6 +336,13 @@ if sections_all:
     # Its own headings sit two levels down, under this section's.
     for line in text("transfer.out").splitlines():
         emit("##" + line if line.startswith("#") else line)
+    emit()
+    emit("Texture reconstruction (`bench-texture`): colour error and atlas PSNR on synthetic faces, "
+         "time against the fit on a 100k-point scan, and the Lee Perry-Smith head's atlas:")
+    emit()
+    emit("```")
+    emit(text("texture.out"))
+    emit("```")
     emit()
 
 # 6. robust losses

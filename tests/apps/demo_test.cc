@@ -43,7 +43,10 @@ void ExpectRealImage(const fs::path& path) {
   const bool legend = path.filename().string().find("legend") != std::string::npos ||
                       path.filename().string().find("colorbar") != std::string::npos;
   EXPECT_GT(static_cast<int>(colors.size()), legend ? 4 : 50) << path;
-  EXPECT_GT(deviation, 5.0) << path;
+  // A skin atlas is the face unrolled, with no background or shading: its spread is the skin's
+  // (3 seen), a failed bake is flat or black.
+  const bool atlas = path.filename().string().find("atlas") != std::string::npos;
+  EXPECT_GT(deviation, atlas ? 1.0 : 5.0) << path;
 }
 
 TEST(Demo, RunsThePipelineAndWritesARealReport) {
@@ -91,12 +94,23 @@ TEST(Demo, RunsThePipelineAndWritesARealReport) {
   // the neutral fit's error (0.01 mm seen).
   const MorphRig rig = ReadRigGlb((run / "rig.glb").string());
   EXPECT_EQ(rig.targets.size(), 10u);
+  EXPECT_EQ(rig.texture.width, 1024) << "the rig wears the fit's atlas";
   EXPECT_EQ(html.find("expression_jaw_open.png") != std::string::npos, true);
   std::smatch numbers;
   ASSERT_TRUE(std::regex_search(out, numbers,
                                 std::regex("wearing them ([0-9.]+) mm mean \\(the neutral fit: ([0-9.]+) mm\\)")))
       << out;
   EXPECT_LT(std::stod(numbers[1]) - std::stod(numbers[2]), 0.5) << out;
+
+  // The texture: the outputs, the report's Texture section, and colours near the person's true
+  // ones (1.4 of 255 seen; a texture sampled at the wrong place is tens off).
+  for (const char* name : {"textured.obj", "colors.ply", "atlas.png", "atlas.obj"}) {
+    EXPECT_TRUE(fs::is_regular_file(run / "texture" / name)) << name;
+  }
+  EXPECT_NE(html.find("texture_atlas.png"), std::string::npos);
+  ASSERT_TRUE(std::regex_search(out, numbers, std::regex("true colours ([0-9.]+) of 255 mean")))
+      << out;
+  EXPECT_LT(std::stod(numbers[1]), 3.0) << out;
 }
 
 TEST(Demo, RunsOnTheRealScanWhenTheDataIsThere) {

@@ -97,8 +97,8 @@ TEST(TransferCli, OntoASimilarityOfTheNeutralEachExpressionIsThatSimilarityOfIts
   fs::remove_all(c.dir);
 }
 
-// The rig fits the scan, transfers, and packs; `transfer` onto the rig's own fit gives the same
-// morph targets, so the two commands agree.
+// The rig fits the scan, transfers, bakes the scan's texture, and packs; `transfer` onto the
+// rig's own fit gives the same morph targets, so the two commands agree.
 TEST(RigCli, FitsTransfersAndWritesAValidRigThatTransferAgreesWith) {
   const RigCase c = WriteRigCase(/*with_scan=*/true);
   std::string out;
@@ -115,6 +115,9 @@ TEST(RigCli, FitsTransfersAndWritesAValidRigThatTransferAgreesWith) {
   ASSERT_EQ(rig.targets.size(), 2u);
   EXPECT_LT(MaxError(rig.base.positions, fitted.positions), kFloatExact * Diagonal(fitted.positions));
   EXPECT_DOUBLE_EQ(rig.metres_per_unit, 0.001);  // --rig_unit's default: mm.
+  // The scan is coloured, so the rig carries its atlas in the template's UV layout.
+  EXPECT_EQ(rig.texture.width, 1024);
+  EXPECT_NE(out.find("texture: from the scan's"), std::string::npos) << out;
   ASSERT_EQ(RunCommand(FacefitBinary() + " transfer --source_neutral=" + c.neutral +
                            " --source_expressions=" + c.expressions + " --target=" + c.dir +
                            "/fitted.obj --out_dir=" + c.dir + "/out",

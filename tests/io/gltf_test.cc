@@ -76,6 +76,22 @@ TEST(RigGlb, TheKhronosValidatorFindsNoErrors) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(RigGlb, CarriesItsTextureAtlasAsAPngBaseColour) {
+  const std::string dir = testing::MakeTempDir("gltf");
+  MorphRig rig = SmallRig();
+  rig.texture = Image(32, 16, 3);
+  for (size_t p = 0; p < rig.texture.pixels.size(); ++p)
+    rig.texture.pixels[p] = static_cast<std::uint8_t>(7 * p);
+  WriteRigGlb(dir + "/textured.glb", rig);
+  const MorphRig back = ReadRigGlb(dir + "/textured.glb");
+  ASSERT_EQ(back.texture.width, 32);
+  ASSERT_EQ(back.texture.height, 16);
+  EXPECT_TRUE(back.texture.pixels == rig.texture.pixels) << "PNG is lossless";
+  FACEFIT_EXPECT_VALID_GLTF(dir + "/textured.glb");
+  EXPECT_TRUE(ReadRigGlb(dir + "/textured.glb").targets.size() == 3);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(RigGlb, WithoutUvsEveryVertexIsOneGltfVertex) {
   const std::string dir = testing::MakeTempDir("gltf");
   MorphRig rig = SmallRig();

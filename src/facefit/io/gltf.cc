@@ -189,6 +189,24 @@ void WriteRigGlb(const std::string& path, const MorphRig& rig) {
   model.materials[0].pbrMetallicRoughness.metallicFactor = 0.0;
   model.materials[0].pbrMetallicRoughness.roughnessFactor = 0.7;
   model.materials[0].pbrMetallicRoughness.baseColorFactor = {0.8, 0.65, 0.55, 1.0};
+  if (!rig.texture.empty() && base.has_uvs()) {
+    const std::vector<std::uint8_t> png = EncodePng(rig.texture);
+    tinygltf::Image image;
+    image.mimeType = "image/png";
+    image.bufferView = AddView(&model, png.data(), png.size(), /*target=*/0);
+    model.images.push_back(image);
+    tinygltf::Sampler sampler;
+    sampler.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+    sampler.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+    sampler.wrapS = sampler.wrapT = TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;
+    model.samplers.push_back(sampler);
+    tinygltf::Texture texture;
+    texture.source = 0;
+    texture.sampler = 0;
+    model.textures.push_back(texture);
+    model.materials[0].pbrMetallicRoughness.baseColorTexture.index = 0;
+    model.materials[0].pbrMetallicRoughness.baseColorFactor = {1.0, 1.0, 1.0, 1.0};
+  }
   primitive.material = 0;
 
   tinygltf::Mesh mesh;
@@ -312,6 +330,22 @@ MorphRig ReadRigGlb(const std::string& path) {
       }
     }
     rig.targets.push_back(absolute);
+  }
+  // The base colour texture, as tinygltf decoded it (8-bit RGB or RGBA kept as RGB).
+  if (primitive.material >= 0 && primitive.material < static_cast<int>(model.materials.size())) {
+    const int t = model.materials[primitive.material].pbrMetallicRoughness.baseColorTexture.index;
+    const int source =
+        t >= 0 && t < static_cast<int>(model.textures.size()) ? model.textures[t].source : -1;
+    if (source >= 0 && source < static_cast<int>(model.images.size())) {
+      const tinygltf::Image& image = model.images[source];
+      if (image.bits == 8 && image.component >= 3 &&
+          image.image.size() == static_cast<size_t>(image.width) * image.height * image.component) {
+        rig.texture = Image(image.width, image.height, 3);
+        for (size_t p = 0; p < static_cast<size_t>(image.width) * image.height; ++p) {
+          std::memcpy(&rig.texture.pixels[3 * p], &image.image[image.component * p], 3);
+        }
+      }
+    }
   }
   if (!model.nodes.empty() && model.nodes[0].scale.size() == 3) {
     rig.metres_per_unit = model.nodes[0].scale[0];

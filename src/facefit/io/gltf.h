@@ -1,7 +1,8 @@
 #pragma once
 // A blendshape rig as one glTF 2.0 binary (.glb), through tinygltf: the base mesh, one morph
 // target per expression (position offsets, named in the mesh's extras.targetNames, the
-// convention Blender and three.js read), the template's UVs when it has them.
+// convention Blender and three.js read), the template's UVs when it has them, and a base colour
+// texture (PNG inside the file) when one is given.
 //
 // glTF stores attributes per vertex, so a template with per-corner UVs (seams) is split into one
 // glTF vertex per distinct (vertex, UV) pair; the custom attribute _TEMPLATE_VERTEX (float, exact
@@ -11,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "facefit/io/image.h"
 #include "facefit/mesh/mesh.h"
 
 namespace facefit {
@@ -20,6 +22,9 @@ struct MorphRig {
   std::vector<std::string> target_names;
   std::vector<Points> targets;  // Absolute positions (#V by 3 each) of each expression.
   double metres_per_unit = 0.001;  // The node's scale: 0.001 for mm, 0.01 for cm, 1 for m.
+  // Base colour through the UVs (e.g. the texture atlas), stored as PNG in the file; empty (or a
+  // base without UVs): a plain skin colour.
+  Image texture;
 };
 
 // Writes `rig` to `path` atomically. Throws InputError when it cannot be written; CHECKs that

@@ -131,6 +131,8 @@ void RenderOptions::Check() const {
 
 namespace {
 
+double Wrap(double t, bool repeat) { return repeat ? t - std::floor(t) : std::clamp(t, 0.0, 1.0); }
+
 // Per-sample visibility over a band of rows [row0, row0 + rows): the nearest triangle and its
 // perspective-correct barycentrics. Bands keep the buffers small and reused, which matters more
 // than arithmetic here: touching fresh pages of a frame-sized buffer dominated the frame time.
@@ -326,30 +328,6 @@ void Rasterize(const Mesh& mesh, int object, const std::vector<int>& faces,
   }
 }
 
-double Wrap(double t, bool repeat) { return repeat ? t - std::floor(t) : std::clamp(t, 0.0, 1.0); }
-
-// Bilinear lookup at (u, v), v up; pixel centres at (i + 0.5) / width.
-Rgb SampleTexture(const Image& image, double u, double v, bool repeat) {
-  const double x = Wrap(u, repeat) * image.width - 0.5;
-  const double y = (1.0 - Wrap(v, repeat)) * image.height - 0.5;
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  const double fx = x - x0, fy = y - y0;
-  auto texel = [&](int xi, int yi) -> Rgb {
-    if (repeat) {
-      xi = ((xi % image.width) + image.width) % image.width;
-      yi = ((yi % image.height) + image.height) % image.height;
-    } else {
-      xi = std::clamp(xi, 0, image.width - 1);
-      yi = std::clamp(yi, 0, image.height - 1);
-    }
-    const std::uint8_t* p = image.at(xi, yi);
-    if (image.channels >= 3) return Rgb(p[0], p[1], p[2]) / 255.0;
-    return Rgb(p[0], p[0], p[0]) / 255.0;
-  };
-  return (1 - fy) * ((1 - fx) * texel(x0, y0) + fx * texel(x0 + 1, y0)) +
-         fy * ((1 - fx) * texel(x0, y0 + 1) + fx * texel(x0 + 1, y0 + 1));
-}
-
 Rgb ShadeSample(const PreparedMesh& prepared, int f, double b1, double b2, const Camera& camera,
                 const Eigen::Vector3d& light_world, const RenderOptions& options) {
   const Mesh& mesh = *prepared.mesh;
@@ -396,6 +374,27 @@ Rgb ShadeSample(const PreparedMesh& prepared, int f, double b1, double b2, const
 }
 
 }  // namespace
+
+Rgb SampleTexture(const Image& image, double u, double v, bool repeat) {
+  const double x = Wrap(u, repeat) * image.width - 0.5;
+  const double y = (1.0 - Wrap(v, repeat)) * image.height - 0.5;
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  const double fx = x - x0, fy = y - y0;
+  auto texel = [&](int xi, int yi) -> Rgb {
+    if (repeat) {
+      xi = ((xi % image.width) + image.width) % image.width;
+      yi = ((yi % image.height) + image.height) % image.height;
+    } else {
+      xi = std::clamp(xi, 0, image.width - 1);
+      yi = std::clamp(yi, 0, image.height - 1);
+    }
+    const std::uint8_t* p = image.at(xi, yi);
+    if (image.channels >= 3) return Rgb(p[0], p[1], p[2]) / 255.0;
+    return Rgb(p[0], p[0], p[0]) / 255.0;
+  };
+  return (1 - fy) * ((1 - fx) * texel(x0, y0) + fx * texel(x0 + 1, y0)) +
+         fy * ((1 - fx) * texel(x0, y0 + 1) + fx * texel(x0 + 1, y0 + 1));
+}
 
 Image Render(const std::vector<SceneMesh>& scene, const Camera& camera,
              const RenderOptions& options) {

@@ -133,6 +133,10 @@ struct RenderOptions {
 Image Render(const std::vector<SceneMesh>& scene, const Camera& camera,
              const RenderOptions& options);
 
+// Bilinear lookup of `image` at (u, v), v up, pixel centres at (i + 0.5) / width; `repeat`
+// wraps u, v outside [0, 1] (tiling), else they are clamped to the edge.
+Rgb SampleTexture(const Image& image, double u, double v, bool repeat);
+
 // Convenience: one mesh, one material.
 Image RenderMesh(const Mesh& mesh, const Material& material, const Camera& camera,
                  const RenderOptions& options);
