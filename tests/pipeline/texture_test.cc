@@ -271,6 +271,21 @@ TEST(TextureTest, VertexColourScansAndScaleInvariance) {
   }
 }
 
+TEST(TextureTest, UvsOutsideTheUnitSquareGiveTheMeanColourNotBlack) {
+  const std::string dir = testing::MakeTempDir("texture");
+  Mesh fitted = FlatTemplate();
+  fitted.uvs.array() += 2.0;
+  TextureOptions options;
+  options.atlas_size = 64;
+  const Textured t = TextureFlat(fitted, ImageScan(dir, 0.0), options);
+  ASSERT_EQ(t.result.atlas.width, 64);
+  EXPECT_EQ(t.result.atlas_scan_fraction, 0.0);
+  const Eigen::Vector3d mean = t.result.colors.colwise().mean().transpose();
+  for (size_t p = 0; p < t.result.atlas.pixels.size(); p += 3) {
+    ASSERT_NEAR(t.result.atlas.pixels[p + 1], 255 * mean[1], 1.0) << "texel " << p / 3;
+  }
+}
+
 TEST(TextureTest, WithoutTemplateUvsThereIsNoAtlasButColours) {
   const std::string dir = testing::MakeTempDir("texture");
   const Mesh scan = ImageScan(dir, 0.0);

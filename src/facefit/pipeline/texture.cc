@@ -267,6 +267,14 @@ void BakeAtlas(const Mesh& fitted, const std::vector<SurfacePoint>& closest,
     from_scan += source[texel] == kScan;
   }
   result->atlas_scan_fraction = covered > 0 ? double(from_scan) / covered : 0.0;
+  if (covered == 0) {
+    // No UV triangle covers a texel centre (UVs outside [0, 1], or all degenerate): the face's
+    // mean colour rather than black.
+    const Eigen::Vector3d mean = colors.colwise().mean().transpose();
+    for (size_t texel = 0; texel < source.size(); ++texel) {
+      for (int k = 0; k < 3; ++k) atlas.pixels[3 * texel + k] = ToByte(mean[k]);
+    }
+  }
   Dilate(&atlas, std::move(filled));
   result->atlas = std::move(atlas);
 }
