@@ -18,7 +18,7 @@
 
 DEFINE_string(
     fitted, "",
-    "texture: the fitted template (facefit fit's --out_mesh: template topology and UVs, "
+    "The fitted template (facefit fit's --out_mesh: template topology and UVs, "
     "the scan's frame and units). Unlike fit --texture_dir, which reuses the fit's "
     "factorisation on the aligned template, this rebuilds the shell system on the fitted "
     "surface (F.obj does not record the aligned template), takes the last stage's ks, kb, "
