@@ -341,7 +341,7 @@ if sections_all:
          "time against the fit on a 100k-point scan, and the Lee Perry-Smith head's atlas:")
     emit()
     emit("```")
-    emit(text("texture.out"))
+    emit(text("texture.out").replace(work, "<tmp>"))  # Its report's path.
     emit("```")
     emit()
 

@@ -142,6 +142,32 @@ TEST(TextureCli, ReadsAVrmlImageTexture) {
   EXPECT_EQ(ReadImage(c.dir + "/tex/atlas.png").width, 128);
 }
 
+// A scan whose UVs are stored v-down (glTF's convention) textures like the original with
+// --scan_uv_v_down, and upside down without it.
+TEST(TextureCli, ScanUvVDownFlipsTheScansUvs) {
+  const TextureCase c = WriteCase("obj");
+  Mesh flipped = ReadMesh(c.scan_path);
+  flipped.uvs.col(1) = (1.0 - flipped.uvs.col(1).array()).matrix();
+  WriteMesh(c.dir + "/case/flipped.obj", flipped);
+  std::string out;
+  ASSERT_EQ(
+      RunCommand(FacefitBinary() + " fit --template=" + c.template_path + " --scan=" + c.scan_path +
+                     " --out_mesh=" + c.dir + "/fitted.obj --stages=2 --iterations_per_stage=2",
+                 &out),
+      0)
+      << out;
+  const std::string base = FacefitBinary() + " texture --fitted=" + c.dir +
+                           "/fitted.obj --atlas_size=64 --out_dir=" + c.dir;
+  ASSERT_EQ(RunCommand(base + "/original --scan=" + c.scan_path, &out), 0) << out;
+  ASSERT_EQ(RunCommand(base + "/flag --scan=" + c.dir + "/case/flipped.obj --scan_uv_v_down", &out),
+            0)
+      << out;
+  ASSERT_EQ(RunCommand(base + "/no_flag --scan=" + c.dir + "/case/flipped.obj", &out), 0) << out;
+  const Points original = ReadMesh(c.dir + "/original/colors.ply").colors;
+  EXPECT_LT(MeanColorDifference(ReadMesh(c.dir + "/flag/colors.ply").colors, original), 0.01);
+  EXPECT_GT(MeanColorDifference(ReadMesh(c.dir + "/no_flag/colors.ply").colors, original), 5.0);
+}
+
 TEST(TextureCli, BadInputExitsWithCodeTwo) {
   const TextureCase c = WriteCase("obj");
   const std::string base =
