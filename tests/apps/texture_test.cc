@@ -45,6 +45,17 @@ TextureCase WriteCase(const std::string& format) {
   return c;
 }
 
+// A quick fit (2 x 2 iterations) of the case, as c.dir/fitted.obj.
+void FitQuickly(const TextureCase& c) {
+  std::string out;
+  ASSERT_EQ(
+      RunCommand(FacefitBinary() + " fit --template=" + c.template_path + " --scan=" + c.scan_path +
+                     " --out_mesh=" + c.dir + "/fitted.obj --stages=2 --iterations_per_stage=2",
+                 &out),
+      0)
+      << out;
+}
+
 // Mean absolute difference of two colour tables, of 255.
 double MeanColorDifference(const Points& a, const Points& b) {
   return 255.0 * (a - b).cwiseAbs().mean();
@@ -104,12 +115,7 @@ TEST(TextureCli, FitAndTextureCommandAgreeOnAnFrgcScan) {
 TEST(TextureCli, VertexColourScansAndAMissingImageGiveColourOnlyOutputs) {
   const TextureCase c = WriteCase("ply");
   std::string out;
-  ASSERT_EQ(
-      RunCommand(FacefitBinary() + " fit --template=" + c.template_path + " --scan=" + c.scan_path +
-                     " --out_mesh=" + c.dir + "/fitted.obj --stages=2 --iterations_per_stage=2",
-                 &out),
-      0)
-      << out;
+  FitQuickly(c);
   // The PLY names its photo; without it the vertex colours remain, with a warning.
   fs::remove(c.dir + "/case/scan_texture.png");
   ASSERT_EQ(RunCommand(FacefitBinary() + " texture --fitted=" + c.dir + "/fitted.obj --scan=" +
@@ -150,12 +156,7 @@ TEST(TextureCli, ScanUvVDownFlipsTheScansUvs) {
   flipped.uvs.col(1) = (1.0 - flipped.uvs.col(1).array()).matrix();
   WriteMesh(c.dir + "/case/flipped.obj", flipped);
   std::string out;
-  ASSERT_EQ(
-      RunCommand(FacefitBinary() + " fit --template=" + c.template_path + " --scan=" + c.scan_path +
-                     " --out_mesh=" + c.dir + "/fitted.obj --stages=2 --iterations_per_stage=2",
-                 &out),
-      0)
-      << out;
+  FitQuickly(c);
   const std::string base = FacefitBinary() + " texture --fitted=" + c.dir +
                            "/fitted.obj --atlas_size=64 --out_dir=" + c.dir;
   ASSERT_EQ(RunCommand(base + "/original --scan=" + c.scan_path, &out), 0) << out;

@@ -86,6 +86,18 @@ Mesh ImageScan(const std::string& dir, double hole_radius) {
   return scan;
 }
 
+// Largest colour error (of 1) over the measured interior vertices of `fitted`.
+double InteriorMeasuredError(const Mesh& fitted, const std::vector<PairStatus>& status,
+                             const Points& colors) {
+  double worst = 0.0;
+  for (int i = 0; i < fitted.num_vertices(); ++i) {
+    if (status[i] != PairStatus::kAccepted || !Interior(fitted.positions.row(i))) continue;
+    const Eigen::Vector3d truth = TrueColor(fitted.positions(i, 0), fitted.positions(i, 1));
+    worst = std::max(worst, (colors.row(i).transpose() - truth).cwiseAbs().maxCoeff());
+  }
+  return worst;
+}
+
 struct Textured {
   TextureResult result;
   std::vector<PairStatus> status;
@@ -198,15 +210,7 @@ TEST(TextureTest, NeverInterpolatesUvsAcrossAChartSeam) {
     EXPECT_LE((seen - TrueColor(centroid.x(), centroid.y())).cwiseAbs().maxCoeff(), 3 * kStep)
         << "triangle " << f;
   }
-  for (int i = 0; i < fitted.num_vertices(); ++i) {
-    if (t.status[i] != PairStatus::kAccepted || !Interior(fitted.positions.row(i))) continue;
-    EXPECT_LE((t.result.colors.row(i).transpose() -
-               TrueColor(fitted.positions(i, 0), fitted.positions(i, 1)))
-                  .cwiseAbs()
-                  .maxCoeff(),
-              kStep)
-        << "vertex " << i;
-  }
+  EXPECT_LE(InteriorMeasuredError(fitted, t.status, t.result.colors), kStep);
 }
 
 // Per-vertex UVs that wrap around (u = x / side + 0.5, modulo 1): the column of triangles across
@@ -228,17 +232,9 @@ TEST(TextureTest, WrapAroundTrianglesGiveColoursNotUvs) {
   EXPECT_EQ(appearance.num_charts(), 2);
   const Mesh fitted = FlatTemplate();
   const Textured t = TextureFlat(fitted, scan);
-  for (int i = 0; i < fitted.num_vertices(); ++i) {
-    if (t.status[i] != PairStatus::kAccepted || !Interior(fitted.positions.row(i))) continue;
-    // The wrap's corners are 1.7 mm apart: their colours interpolate to within a step of truth
-    // along x, where the colour changes by 0.6 / side per mm.
-    EXPECT_LE((t.result.colors.row(i).transpose() -
-               TrueColor(fitted.positions(i, 0), fitted.positions(i, 1)))
-                  .cwiseAbs()
-                  .maxCoeff(),
-              1.5 * kStep)
-        << "vertex " << i;
-  }
+  // The wrap's corners are 1.7 mm apart: their colours interpolate to within a step of truth
+  // along x, where the colour changes by 0.6 / side per mm.
+  EXPECT_LE(InteriorMeasuredError(fitted, t.status, t.result.colors), 1.5 * kStep);
   for (int f = 0; f < t.result.textured.num_triangles(); ++f) {
     double lo = 1.0, hi = 0.0;
     for (int k = 0; k < 3; ++k) {
