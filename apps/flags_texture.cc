@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 
 #include "facefit/io/landmarks.h"
@@ -97,9 +98,10 @@ TextureRun TextureOfFit(const std::string& dir, const FitResult& fit,
                         const ScanAppearance& appearance, const Mesh& scan,
                         const ShellFitOptions& fit_options, const TextureOptions& options,
                         bool print) {
-  const SurfaceIndex scan_index(scan);
+  const std::shared_ptr<const SurfaceIndex> scan_index =
+      fit.scan_index != nullptr ? fit.scan_index : std::make_shared<const SurfaceIndex>(scan);
   const StageReport& last = fit.stages.back();
-  return RunTexture(dir, fit.fitted, fit.status, appearance, scan_index, fit.shell_system.get(),
+  return RunTexture(dir, fit.fitted, fit.status, appearance, *scan_index, fit.shell_system.get(),
                     {last.ks, last.kb, last.kc, last.iterations},
                     TextureRulesFrom(fit_options, fit.template_size), options, print);
 }

@@ -55,8 +55,9 @@ void CheckTextureOutputs(const std::string& dir, const std::vector<std::string>&
                          const Mesh& scan);
 
 // RunTexture on a fit made in this process: its final pairs, its shell system (factorised with
-// the last stage), the last stage's coefficients and `fit_options`' pair rules. `scan` is the
-// mesh `appearance` describes. An empty `dir` writes no files.
+// the last stage), its scan index (built from `scan` only when the fit kept none), the last
+// stage's coefficients and `fit_options`' pair rules. `scan` is the mesh `appearance`
+// describes. An empty `dir` writes no files.
 TextureRun TextureOfFit(const std::string& dir, const FitResult& fit,
                         const ScanAppearance& appearance, const Mesh& scan,
                         const ShellFitOptions& fit_options, const TextureOptions& options,

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <utility>
 
 #include "facefit/mesh/normals.h"
@@ -133,9 +134,10 @@ FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template
 FitResult FitSession::Fit(const Mesh& scan, const Points* initial_positions) {
   const Stopwatch stopwatch;
   if (scan.num_triangles() == 0) ThrowExpected("scan", "a triangle mesh", "no triangles");
-  const SurfaceIndex index(scan);
+  const auto index = std::make_shared<const SurfaceIndex>(scan);
   const double index_seconds = stopwatch.Seconds();
-  FitResult result = Fit(index, initial_positions);
+  FitResult result = Fit(*index, initial_positions);
+  result.scan_index = index;
   result.setup_seconds += index_seconds;
   result.seconds += index_seconds;
   return result;

@@ -165,6 +165,9 @@ struct FitResult {
   // last stage's coefficients and weights, ready for texture reconstruction (eq. 6: the same
   // matrix, new right-hand sides). With Ceres it holds the operators; call Factorize() first.
   std::shared_ptr<ShellSystem> shell_system;
+  // The scan's closest-point index the fit searched, kept for the texture step (building it
+  // costs more than that step on a 100k-point scan); null when the caller passed its own index.
+  std::shared_ptr<const SurfaceIndex> scan_index;
 };
 
 // Built once per template pose: operators, shell system (pattern and symbolic analysis reused by

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "facefit/util/errors.h"
@@ -70,14 +71,15 @@ RefinedFitResult RefineAndFit(const Mesh& template_mesh, const Mesh& scan,
                               const PoseRefineOptions& options) {
   if (scan.num_triangles() == 0) ThrowExpected("scan", "a triangle mesh", "no triangles");
   const auto start = std::chrono::steady_clock::now();
-  const SurfaceIndex scan_index(scan);
+  const auto scan_index = std::make_shared<const SurfaceIndex>(scan);
   const double index_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   RefinedFitResult result;
   result.refinement =
-      RefinePoseByFit(template_mesh, scan_index, scan_from_template, fit_options, options);
+      RefinePoseByFit(template_mesh, *scan_index, scan_from_template, fit_options, options);
   FitSession session(template_mesh, result.refinement.scan_from_template, fit_options);
-  result.fit = session.Fit(scan_index);
+  result.fit = session.Fit(*scan_index);
+  result.fit.scan_index = scan_index;
   result.fit.setup_seconds += index_seconds;
   result.fit.seconds += index_seconds;
   return result;
