@@ -41,11 +41,11 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "apps/command.h"
+#include "apps/flags_common.h"
 #include "apps/flags_fit.h"
 #include "apps/flags_sicp.h"
 #include "facefit/geometry/closest_point.h"
@@ -105,24 +105,6 @@ double PeakMemoryMb() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return usage.ru_maxrss / 1024.0;
-}
-
-std::vector<std::string> SplitList(const std::string& text, const std::string& flag,
-                                   const std::vector<std::string>& valid) {
-  std::vector<std::string> items;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) {
-    if (item.empty()) continue;
-    if (!valid.empty() && std::find(valid.begin(), valid.end(), item) == valid.end()) {
-      std::string options;
-      for (const std::string& v : valid) options += (options.empty() ? "" : "|") + v;
-      ThrowExpected(flag, "a comma-separated list of " + options, "'" + item + "'");
-    }
-    items.push_back(item);
-  }
-  if (items.empty()) ThrowExpected(flag, "at least one entry", "an empty list");
-  return items;
 }
 
 struct Stats {

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "apps/command.h"
+#include "apps/flags_common.h"
 #include "apps/flags_fit.h"
 #include "apps/flags_report.h"
 #include "apps/flags_sicp.h"
@@ -336,18 +337,8 @@ int RunBenchTexture(const std::vector<std::string>& positional) {
     ThrowExpected("--bench_texture_cases", "an integer in [1, 50]",
                   std::to_string(FLAGS_bench_texture_cases));
   }
-  std::vector<std::string> sets;
-  for (size_t start = 0; start <= FLAGS_bench_texture_sets.size();) {
-    const size_t end =
-        std::min(FLAGS_bench_texture_sets.find(',', start), FLAGS_bench_texture_sets.size());
-    const std::string name = FLAGS_bench_texture_sets.substr(start, end - start);
-    if (name != "synthetic" && name != "speed" && name != "real") {
-      ThrowExpected("--bench_texture_sets", "a comma-separated list of synthetic, speed, real",
-                    "'" + name + "'");
-    }
-    sets.push_back(name);
-    start = end + 1;
-  }
+  const std::vector<std::string> sets =
+      SplitList(FLAGS_bench_texture_sets, "--bench_texture_sets", {"synthetic", "speed", "real"});
   const ShellFitOptions options = ShellFitOptionsFromFlags();
   const auto has = [&](const char* name) {
     return std::find(sets.begin(), sets.end(), name) != sets.end();
