@@ -37,7 +37,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -85,8 +84,6 @@ DEFINE_string(bench_fit_out, "", "Optional JSON file with every row of the table
 
 namespace facefit::app {
 namespace {
-
-namespace fs = std::filesystem;
 
 double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -254,12 +251,7 @@ std::vector<BenchCase> SynthCases(int count) {
 }
 
 std::string DataPath(const std::string& relative) {
-  const std::string path = (fs::path(FLAGS_bench_fit_data_dir) / relative).string();
-  if (!fs::exists(path)) {
-    ThrowExpected("--bench_fit_data_dir", "a folder holding " + relative,
-                  "'" + FLAGS_bench_fit_data_dir + "' without it");
-  }
-  return path;
+  return DataPathIn(FLAGS_bench_fit_data_dir, "--bench_fit_data_dir", relative);
 }
 
 std::vector<BenchCase> MeshMonkCases(int count) {

@@ -71,12 +71,7 @@ double Now() {
 }
 
 std::string DataPath(const std::string& relative) {
-  const std::string path = (fs::path(FLAGS_bench_texture_data_dir) / relative).string();
-  if (!fs::exists(path)) {
-    ThrowExpected("--bench_texture_data_dir", "a folder holding " + relative,
-                  "'" + FLAGS_bench_texture_data_dir + "' without it");
-  }
-  return path;
+  return DataPathIn(FLAGS_bench_texture_data_dir, "--bench_texture_data_dir", relative);
 }
 
 // Align with the SICP flags and fit with the fit flags, timed.

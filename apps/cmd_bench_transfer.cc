@@ -23,11 +23,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <string>
 #include <vector>
 
 #include "apps/command.h"
+#include "apps/flags_common.h"
 #include "apps/flags_fit.h"
 #include "apps/flags_sicp.h"
 #include "apps/flags_transfer.h"
@@ -51,17 +51,11 @@ DEFINE_string(bench_transfer_ceres_expression, "jawOpen",
 
 namespace facefit::app {
 namespace {
-namespace fs = std::filesystem;
 
 constexpr double kAddedBoundMm = 0.3;  // The goal for what transfer adds.
 
 std::string DataPath(const std::string& relative) {
-  const std::string path = (fs::path(FLAGS_bench_transfer_data_dir) / relative).string();
-  if (!fs::exists(path)) {
-    ThrowExpected("--bench_transfer_data_dir", "a folder holding " + relative,
-                  "'" + FLAGS_bench_transfer_data_dir + "' without it");
-  }
-  return path;
+  return DataPathIn(FLAGS_bench_transfer_data_dir, "--bench_transfer_data_dir", relative);
 }
 
 double Seconds(std::chrono::steady_clock::time_point start) {

@@ -2,6 +2,7 @@
 #include "apps/flags_common.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <sstream>
 
 #include "facefit/util/errors.h"
@@ -30,6 +31,14 @@ std::vector<std::string> SplitList(const std::string& text, const std::string& f
   }
   if (items.empty()) ThrowExpected(flag, "at least one entry", "an empty list");
   return items;
+}
+
+std::string DataPathIn(const std::string& dir, const std::string& flag, const std::string& relative) {
+  const std::string path = (std::filesystem::path(dir) / relative).string();
+  if (!std::filesystem::exists(path)) {
+    ThrowExpected(flag, "a folder holding " + relative, "'" + dir + "' without it");
+  }
+  return path;
 }
 
 }  // namespace facefit::app

@@ -17,4 +17,8 @@ namespace facefit::app {
 std::vector<std::string> SplitList(const std::string& text, const std::string& flag,
                                    const std::vector<std::string>& valid);
 
+// `relative` inside the data folder `dir` given by `flag` (e.g. --bench_fit_data_dir). Throws
+// InputError naming the flag when it is not there.
+std::string DataPathIn(const std::string& dir, const std::string& flag, const std::string& relative);
+
 }  // namespace facefit::app

@@ -46,14 +46,12 @@ TextureOptions TextureOptionsFromFlags() {
   TextureOptions options;
   options.atlas_size = FLAGS_atlas_size;
   options.atlas_sample_spacing = FLAGS_atlas_sample_spacing;
-  if (options.atlas_size < 64 || options.atlas_size > 8192) {
-    ThrowExpected("--atlas_size", "a side in [64, 8192] texels", std::to_string(FLAGS_atlas_size));
+  try {
+    options.Check();
+  } catch (const InputError& error) {
+    // The fields set here are named as their flags (atlas_size, ...): say they came from flags.
+    throw InputError(std::string("--") + error.what());
   }
-  if (!(options.atlas_sample_spacing >= 1.0 && options.atlas_sample_spacing <= 64.0)) {
-    ThrowExpected("--atlas_sample_spacing", "texels in [1, 64]",
-                  std::to_string(FLAGS_atlas_sample_spacing));
-  }
-  options.Check();
   return options;
 }
 
