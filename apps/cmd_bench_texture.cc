@@ -97,18 +97,6 @@ TimedFit AlignAndFit(const Mesh& template_mesh, const Mesh& scan, const ShellFit
   return out;
 }
 
-// Mean absolute colour difference (0-255, over R, G, B) over the rows where `keep` is set.
-double MeanColorError(const Points& a, const Points& b, const std::vector<bool>& keep) {
-  double sum = 0.0;
-  int count = 0;
-  for (int i = 0; i < a.rows(); ++i) {
-    if (!keep[i]) continue;
-    sum += (a.row(i) - b.row(i)).cwiseAbs().sum() / 3.0;
-    ++count;
-  }
-  return count > 0 ? 255.0 * sum / count : NAN;
-}
-
 bool RunSynthetic(const ShellFitOptions& options) {
   std::printf(
       "synthetic: synth-scan faces (procedural skin), fitted from the true pose (the texture "

@@ -191,17 +191,13 @@ std::vector<Figure> TextureOntoFit(const std::string& run_dir, const ScanCase& s
   const ScanAppearance appearance(scan, "scan.ply", TextureOptionsFromFlags());
   const TextureRun run = TextureOfFit((fs::path(run_dir) / "texture").string(), fit, appearance,
                                       scan, ShellFitOptionsFromFlags(), TextureOptionsFromFlags());
-  double error = 0.0;
-  int measured = 0;
-  for (int i = 0; i < fit.fitted.num_vertices(); ++i) {
-    if (!scan_case.ground_truth_visible[i]) continue;
-    error += (run.result.colors.row(i) - scan_case.ground_truth.colors.row(i)).cwiseAbs().mean();
-    ++measured;
-  }
+  const std::vector<bool> measured(scan_case.ground_truth_visible.begin(),
+                                   scan_case.ground_truth_visible.end());
   std::cout << "  texture: " << run.result.num_targets
             << " vertices coloured from the scan's image, atlas " << run.result.atlas.width
             << "^2 in " << Seconds(run.result.seconds) << "; against the person's true colours "
-            << 255.0 * error / std::max(1, measured) << " of 255 mean on the " << measured
+            << MeanColorError(run.result.colors, scan_case.ground_truth.colors, measured)
+            << " of 255 mean on the " << std::count(measured.begin(), measured.end(), true)
             << " measured vertices" << std::endl;
   *atlas = run.result.atlas;
   return MakeTextureFigures(run_dir, fit.fitted, scan, run, appearance, {},

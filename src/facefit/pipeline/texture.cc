@@ -579,6 +579,18 @@ std::vector<int> FirstCornerUvs(const Mesh& mesh) {
   return uvs;
 }
 
+double MeanColorError(const Points& a, const Points& b, const std::vector<bool>& keep) {
+  CHECK(a.rows() == b.rows() && static_cast<Eigen::Index>(keep.size()) == a.rows());
+  double sum = 0.0;
+  int count = 0;
+  for (int i = 0; i < a.rows(); ++i) {
+    if (!keep[i]) continue;
+    sum += (a.row(i) - b.row(i)).cwiseAbs().sum() / 3.0;
+    ++count;
+  }
+  return count > 0 ? 255.0 * sum / count : std::numeric_limits<double>::quiet_NaN();
+}
+
 double MaskedPsnr(const Image& image, const Image& reference, const std::vector<bool>& mask) {
   CHECK(image.width == reference.width && image.height == reference.height);
   CHECK(image.channels >= 3 && reference.channels >= 3);

@@ -148,6 +148,10 @@ std::vector<std::string> WriteTextureOutputs(const std::string& dir, const Mesh&
 // -1 for a vertex no triangle uses; with per-vertex UVs, the vertex itself.
 std::vector<int> FirstCornerUvs(const Mesh& mesh);
 
+// Mean absolute difference of two colour tables (#V by 3, [0, 1]) over R, G and B, in 8-bit
+// steps (of 255), over the rows where `keep` (#V) is true; NaN when none is.
+double MeanColorError(const Points& a, const Points& b, const std::vector<bool>& keep);
+
 // PSNR (dB) of `image` against `reference` (same size, 8-bit RGB) over the texels where `mask`
 // (width * height, row-major) is true; infinity when they are equal there.
 double MaskedPsnr(const Image& image, const Image& reference, const std::vector<bool>& mask);
