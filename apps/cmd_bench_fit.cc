@@ -22,7 +22,9 @@
 //             landmarks of landmarks68.txt. The summary adds the pose penalty: the mean error
 //             from SICP's pose minus that from the exact pose, per case.
 //   speed     Align + fit of a ~100k-point scan with the 9.4k-vertex ICT template, closed form
-//             and Ceres, time per stage and peak memory.
+//             and Ceres, time per stage, per iteration split into pairs, numeric factorisation,
+//             factor updates, triangular solves and the rest, and peak memory (scripts/bench.sh
+//             fits how each part grows with scan and template size).
 // The "exact" pose of the mesh sets is the case's true scan_from_face composed with the
 // least-squares similarity from the template to the true face over all (corresponding) vertices.
 // Errors are in millimetres (every case is scanned in mm) and as a percentage of the face width.
@@ -509,6 +511,42 @@ void PrintPosePenalty(const std::vector<Row>& rows) {
   }
 }
 
+// A fit's wall time per iteration, in ms: closest-point pairs (with the extra searches of
+// rejected extrapolations), numeric factorisations, low-rank factor updates, triangular solves,
+// and the rest (energies, normals, extrapolation); the one-time setup is left out.
+struct IterationSplit {
+  double pairs_ms = 0.0, factorization_ms = 0.0, update_ms = 0.0, solve_ms = 0.0, rest_ms = 0.0,
+         total_ms = 0.0;
+  std::string Format() const {
+    char text[200];
+    std::snprintf(text, sizeof(text),
+                  "pairs %.1f + factorisation %.1f + updates %.1f + solves %.1f + rest %.1f = %.1f",
+                  pairs_ms, factorization_ms, update_ms, solve_ms, rest_ms, total_ms);
+    return text;
+  }
+  nlohmann::json ToJson() const {
+    return {{"pairs", pairs_ms},    {"factorisation", factorization_ms},
+            {"updates", update_ms}, {"solves", solve_ms},
+            {"rest", rest_ms},      {"total", total_ms}};
+  }
+};
+
+IterationSplit SplitOf(const FitResult& fit) {
+  IterationSplit split;
+  if (fit.iterations == 0) return split;
+  const double per = 1e3 / fit.iterations;
+  split.total_ms = per * (fit.seconds - fit.setup_seconds);
+  split.pairs_ms = per * fit.pair_seconds;
+  split.factorization_ms = per * fit.factorization_seconds;
+  split.update_ms = per * fit.update_seconds;
+  // Ceres' solves are not split.
+  split.solve_ms =
+      per * (fit.triangular_solve_seconds > 0.0 ? fit.triangular_solve_seconds : fit.solve_seconds);
+  split.rest_ms =
+      split.total_ms - split.pairs_ms - split.factorization_ms - split.update_ms - split.solve_ms;
+  return split;
+}
+
 // Align + fit of the ICT template on a ~100k-point scan: closed form vs Ceres.
 nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_options,
                         const std::vector<std::string>& solvers) {
@@ -535,6 +573,11 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
     }
     std::printf("; setup %.3f, pairs %.3f, solve %.3f; peak memory so far %.0f MB\n",
                 fit.setup_seconds, fit.pair_seconds, fit.solve_seconds, PeakMemoryMb());
+    const IterationSplit split = SplitOf(fit);
+    if (solver == "closed_form") {
+      std::printf("    per iteration (ms, %d iterations): %s\n", fit.iterations,
+                  split.Format().c_str());
+    }
     std::printf("    stage seconds:");
     nlohmann::json stages = nlohmann::json::array();
     for (const StageReport& s : fit.stages) {
@@ -552,6 +595,7 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
                       {"pair_seconds", fit.pair_seconds},
                       {"solve_seconds", fit.solve_seconds},
                       {"stage_seconds", stages},
+                      {"iteration_ms", split.ToJson()},
                       {"peak_memory_mb", PeakMemoryMb()}});
   }
   return result;

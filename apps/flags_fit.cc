@@ -53,6 +53,10 @@ DEFINE_double(fit_max_distance, 0.1,
 DEFINE_double(fit_max_distance_median, 0.0,
               "Reject fit pairs farther than this multiple of the median accepted distance "
               "(>= 0, 0 disables).");
+DEFINE_string(fit_rejection_refresh, "stage",
+              "When the fit's rejection rules are re-decided. Options are: stage (at each "
+              "stage's first iteration, so the stage's solves reuse one factorisation; later "
+              "rejections hold their vertex in place)|iteration (every iteration, the paper).");
 
 #define FACEFIT_FIT_LOSS_BAR_NAME(name, description, factory) "|" #name
 static constexpr auto kFitLossHelp = facefit::internal::JoinDroppingFirst(
@@ -122,6 +126,8 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   options.reject_template_boundary = FLAGS_fit_reject_template_boundary;
   options.max_distance = FLAGS_fit_max_distance;
   options.max_distance_median_multiple = FLAGS_fit_max_distance_median;
+  options.rejection_refresh =
+      ParseRejectionRefresh(FLAGS_fit_rejection_refresh, "--fit_rejection_refresh");
   options.loss = FLAGS_fit_loss;
   options.loss_scale = FLAGS_fit_loss_scale;
   options.irls_iterations = FLAGS_irls_iterations;

@@ -24,6 +24,7 @@ DECLARE_bool(fit_reject_scan_boundary);
 DECLARE_bool(fit_reject_template_boundary);
 DECLARE_double(fit_max_distance);
 DECLARE_double(fit_max_distance_median);
+DECLARE_string(fit_rejection_refresh);
 DECLARE_string(fit_loss);
 DECLARE_double(fit_loss_scale);
 DECLARE_int32(irls_iterations);

@@ -8,8 +8,9 @@
 #   2. compare    `facefit compare` on a 2k-vertex case: every solver variant side by side.
 #   3. scan size  10k .. 1M scan points (the virtual scanner's resolution), 8k template.
 #   4. template   1k .. 40k template vertices (`synth-template --resolution`), 67k-point scans.
-#                 3 and 4 use 2 stages x 2 iterations (time per iteration is what grows) and
-#                 fit power laws t = a n^b to the times (least squares on log t, log n).
+#                 3 and 4 use 2 stages x 2 iterations (time per iteration is what grows),
+#                 split the fit into pairs, numeric factorisation, triangular solves and the
+#                 rest, and fit power laws t = a n^b to each (least squares on log t, log n).
 #   5. real data  `facefit bench-fit` on ../shared/data (MeshMonk, ICT-FaceKit, demoFace), and
 #                 on 8 whole heads of other people (ict-head) from the exact and SICP's pose,
 #                 with the pose penalty; `facefit bench-transfer` (expression transfer: exactness,
@@ -195,6 +196,16 @@ def text(name):
     with open(os.path.join(work, name)) as f:
         return f.read().rstrip()
 
+def iteration_split(m):
+    """A fit's time after setup: pairs, numeric factorisation, factor updates, triangular solves
+    and the rest (energies, normals, extrapolation), in seconds."""
+    split = {"pairs": m["pair_seconds"], "factorisation": m["factorization_seconds"],
+             "updates": m["update_seconds"], "triangular solves": m["triangular_solve_seconds"]}
+    split["fit"] = m["seconds"] - m["setup_seconds"]
+    split["rest"] = split["fit"] - sum(split[k] for k in ("pairs", "factorisation", "updates",
+                                                           "triangular solves"))
+    return split
+
 def power_law(ns, ts):
     """Least-squares fit of log t = log a + b log n; returns b."""
     xs, ys = [math.log(n) for n in ns], [math.log(max(t, 1e-6)) for t in ts]
@@ -252,6 +263,12 @@ if sections_all:
          (m["scan_vertices"], m["alignment"]["seconds"], m["alignment"]["iterations"], m["seconds"],
           m["setup_seconds"], m["pair_seconds"], m["solve_seconds"], m["peak_memory_mb"]))
     emit()
+    per = 1e3 / m["iterations"]
+    split = iteration_split(m)
+    emit("Per fit iteration (%d): %s ms." %
+         (m["iterations"], " + ".join("%s %.1f" % (k, per * v) for k, v in split.items() if k != "fit")
+          + " = %.1f" % (per * split["fit"])))
+    emit()
     table(["stage", "ks", "kb", "iterations", "seconds", "rms (mm)", "accepted %", "energy"],
           [[s["stage"], "%.3g" % s["ks"], "%.3g" % s["kb"], s["iterations"], "%.3f" % s["seconds"],
             "%.4f" % s["rms"], "%.1f" % (100 * s["accepted_fraction"]), "%.4g" % s["energy"]]
@@ -294,8 +311,7 @@ if sections_all:
             sicp = m["alignment"].get("source") == "sicp"
             values["align"] = m["alignment"]["seconds"] if sicp else float("nan")
             values["setup"] = m["setup_seconds"]
-            values["pairs"] = m["pair_seconds"]
-            values["solve"] = m["solve_seconds"]
+            values.update(iteration_split(m))
             values["fit"] = m["seconds"]
             for p, _ in parts:
                 series[p].append((actual, values[p]))
@@ -311,10 +327,12 @@ if sections_all:
     scaling("## 3. Time against scan size (8k template, SICP + 2 stages x 2 iterations)",
             "fit_scan", [10000, 30000, 100000, 300000, 1000000], "scan points",
             [("align", "align s"), ("setup", "setup s (incl. index)"), ("pairs", "pairs s"),
-             ("solve", "solve s"), ("fit", "fit s")])
+             ("factorisation", "factorisation s"), ("triangular solves", "triangular solves s"),
+             ("rest", "rest s"), ("fit", "fit s")])
     scaling("## 4. Time against template size (67k-point scans, true pose, 2 stages x 2 iterations)",
             "fit_template", [1000, 3000, 10000, 40000], "template vertices",
-            [("setup", "setup s"), ("pairs", "pairs s"), ("solve", "solve s"), ("fit", "fit s")])
+            [("setup", "setup s"), ("pairs", "pairs s"), ("factorisation", "factorisation s"),
+             ("triangular solves", "triangular solves s"), ("rest", "rest s"), ("fit", "fit s")])
 
     # 5. real data
     emit("## 5. Real data (../shared/data)")

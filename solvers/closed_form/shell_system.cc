@@ -14,6 +14,7 @@
 #include "facefit/mesh/normals.h"
 #include "facefit/mesh/topology.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 
 namespace facefit {
 namespace {
@@ -70,6 +71,9 @@ class CholmodFactor {
     const int* perm = static_cast<const int*>(symbolic_->Perm);
     row_of_.resize(n);
     for (int k = 0; k < n; ++k) row_of_[perm[k]] = k;
+    VLOG(1) << "cholmod analysis: " << n << " unknowns, nnz(K) " << a.nzmax << ", nnz(L) "
+            << common_.lnz << ", " << common_.fl << " flops per factorisation, ordering "
+            << common_.method[common_.selected].ordering;
   }
 
   // false when the matrix is not positive definite.
@@ -259,6 +263,9 @@ struct ShellSystem::Impl {
   int updates_since_factorization = 0;
   int num_factorizations = 0;
   int num_updates = 0;
+  double factorization_seconds = 0.0;
+  double update_seconds = 0.0;
+  mutable double solve_seconds = 0.0;
 
   CholmodFactor cholmod;
   Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt;
@@ -330,6 +337,9 @@ int ShellSystem::matrix_nonzeros() const { return static_cast<int>(impl_->matrix
 int ShellSystem::last_cg_iterations() const { return impl_->last_cg_iterations; }
 int ShellSystem::num_factorizations() const { return impl_->num_factorizations; }
 int ShellSystem::num_updates() const { return impl_->num_updates; }
+double ShellSystem::factorization_seconds() const { return impl_->factorization_seconds; }
+double ShellSystem::update_seconds() const { return impl_->update_seconds; }
+double ShellSystem::solve_seconds() const { return impl_->solve_seconds; }
 
 void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights) {
   const int n = num_vertices();
@@ -341,6 +351,12 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
     ThrowExpected("fit coefficient kc", "a positive finite value", std::to_string(kc));
   }
   CHECK_EQ(weights.size(), n);
+  // Nothing changed (a stage whose rejections are decided once): the factorisation is current.
+  if (impl_->factorized && ks == impl_->ks && kb == impl_->kb && kc == impl_->kc &&
+      weights == impl_->weights) {
+    return;
+  }
+  const Stopwatch stopwatch;
   std::vector<bool> anchored(impl_->num_components, false);
   for (int i = 0; i < n; ++i) {
     CHECK(weights[i] >= 0.0 && std::isfinite(weights[i])) << "weight " << i << " = " << weights[i];
@@ -398,10 +414,12 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
       if (update && impl_->cholmod.UpdateDiagonal(changes)) {
         impl_->updates_since_factorization += static_cast<int>(changes.size());
         ++impl_->num_updates;
+        impl_->update_seconds += stopwatch.Seconds();
       } else {
         definite = impl_->cholmod.Factorize(impl_->matrix);
         impl_->updates_since_factorization = 0;
         ++impl_->num_factorizations;
+        impl_->factorization_seconds += stopwatch.Seconds();
       }
       break;
     }
@@ -410,6 +428,7 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
       impl_->ldlt.factorize(impl_->matrix);
       definite = impl_->ldlt.info() == Eigen::Success && impl_->ldlt.vectorD().minCoeff() > 0.0;
       ++impl_->num_factorizations;
+      impl_->factorization_seconds += stopwatch.Seconds();
       break;
     case ShellLinearSolver::kConjugateGradient:
       impl_->cg.setTolerance(options_.cg_tolerance);
@@ -437,6 +456,7 @@ Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
   CHECK(impl_->factorized) << "Solve() before a successful Factorize()";
   const int n = num_vertices();
   CHECK_EQ(targets.rows(), n);
+  const Stopwatch stopwatch;
   Eigen::MatrixXd rhs(n, targets.cols());
   for (int i = 0; i < n; ++i) {
     // Rejected rows may hold anything (NaN included); they must not reach the solve.
@@ -445,10 +465,16 @@ Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
   }
   impl_->last_cg_iterations = 0;
   switch (options_.linear_solver) {
-    case ShellLinearSolver::kCholmodSupernodal:
-      return impl_->cholmod.Solve(rhs);
-    case ShellLinearSolver::kSimplicialLdlt:
-      return impl_->ldlt.solve(rhs);
+    case ShellLinearSolver::kCholmodSupernodal: {
+      Eigen::MatrixXd solution = impl_->cholmod.Solve(rhs);
+      impl_->solve_seconds += stopwatch.Seconds();
+      return solution;
+    }
+    case ShellLinearSolver::kSimplicialLdlt: {
+      Eigen::MatrixXd solution = impl_->ldlt.solve(rhs);
+      impl_->solve_seconds += stopwatch.Seconds();
+      return solution;
+    }
     case ShellLinearSolver::kConjugateGradient:
       break;
   }
@@ -465,6 +491,7 @@ Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
                    << options_.cg_tolerance << "); raise cg_max_iterations or use cholmod";
     }
   }
+  impl_->solve_seconds += stopwatch.Seconds();
   return solution;
 }
 

@@ -175,6 +175,12 @@ class ShellSystem {
   // Numeric factorisations and low-rank updates done so far.
   int num_factorizations() const;
   int num_updates() const;
+  // Wall seconds spent so far in numeric factorisations (with refilling K's values), in low-rank
+  // updates of the factor, and in Solve() (triangular solves, or CG iterations), for the
+  // benchmarks' time split.
+  double factorization_seconds() const;
+  double update_seconds() const;
+  double solve_seconds() const;
 
   const ShellOperators& operators() const { return operators_; }
   const ShellSystemOptions& options() const { return options_; }

@@ -104,9 +104,10 @@ TEST(Fit, ResultScalesWithTheScanUnit) {
     const FitResult scaled = Fit(patch, scaled_scan, scaled_from_unit, SmallFitOptions());
     // Every length option is relative to the template size, so the fit is the same up to the
     // factor s; the closest-point searches and factorisations differ by rounding only.
-    // 1e-6: rounding (1e-16) amplified through 12 closest-point iterations stays far below it,
+    // 1e-5: rounding (1e-16) amplified through 12 closest-point iterations stays below it (up to
+    // 1.3e-6 seen, where a pair at a rejection bound holds its vertex for the rest of a stage),
     // while any unit mistake would be of order 1.
-    constexpr double kRelative = 1e-6;
+    constexpr double kRelative = 1e-5;
     EXPECT_LT((scaled.fitted.positions - s * unit.fitted.positions).cwiseAbs().maxCoeff(),
               kRelative * s * 20.0)
         << "scale " << s;
@@ -173,6 +174,83 @@ TEST(Fit, SessionReusesItsSystemAcrossScans) {
   // Different starts, same schedule: both land on the scan.
   EXPECT_LT(second.rms, 0.05);
   EXPECT_LT(fresh.rms, 0.05);
+}
+
+TEST(Fit, ASessionOnAnotherSessionsSystemFitsAsAFreshOne) {
+  // The operators do not depend on the template's pose, so a session at another similarity
+  // (turned, moved, 1e-3 and 1e3 the size) on the first session's system fits like a fresh one.
+  const Mesh patch = CurvedPatch();
+  Mesh scan = patch;
+  scan.positions = Bumped(patch.positions, 2.0);
+  const FitSession first(patch, Sim3::Identity(), SmallFitOptions());
+  for (const double scale : {1e-3, 1e3}) {
+    Sim3 pose;
+    pose.scale = scale;
+    pose.rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+    pose.translation = Eigen::Vector3d(5.0, -3.0, 2.0) * scale;
+    Mesh moved = scan;
+    moved.positions = pose.Apply(scan.positions);
+    FitSession shared(patch, pose, SmallFitOptions(), first.shell_system());
+    EXPECT_EQ(shared.shell_system().get(), first.shell_system().get());
+    FitSession fresh(patch, pose, SmallFitOptions());
+    // The same operators up to rounding.
+    const Eigen::SparseMatrix<double>& own = fresh.shell_system()->operators().laplacian;
+    const Eigen::SparseMatrix<double>& reused = first.shell_system()->operators().laplacian;
+    constexpr double kRounding = 1e-12;
+    EXPECT_LT((own - reused).norm(), kRounding * own.norm());
+    // So the fits agree too, up to where rounding flips a discrete choice of the iteration (a
+    // rejected pair, a rejected extrapolation) and the two slide apart along the surface: at
+    // most 1e-3 of the patch's size (2.7e-4 seen at 1e3), while both land on the scan.
+    const FitResult reused_fit = shared.Fit(moved);
+    const FitResult fresh_fit = fresh.Fit(moved);
+    EXPECT_LT((reused_fit.fitted.positions - fresh_fit.fitted.positions).cwiseAbs().maxCoeff(),
+              1e-3 * 20.0 * scale);
+    EXPECT_LT(reused_fit.rms, 0.05 * scale);
+    EXPECT_LT(fresh_fit.rms, 0.05 * scale);
+  }
+}
+
+TEST(Fit, StageRejectionsReuseOneFactorisationPerStage) {
+  // The scan covers the template's left half only: pairs near its edge flip between accepted and
+  // rejected as the fit moves. Re-deciding them every iteration updates the factorisation; once
+  // per stage, each stage factorises once and solves from that factor alone, and the covered
+  // part lands on the scan in both.
+  const Mesh grid = testing::MakeGrid(20, 10, 20.0, 10.0);
+  Mesh scan = testing::MakeGrid(10, 10, 10.0, 10.0);
+  for (int i = 0; i < scan.num_vertices(); ++i) {
+    scan.positions(i, 2) = 1.0 + 0.3 * std::sin(0.5 * scan.positions(i, 1));
+  }
+  ShellFitOptions options = SmallFitOptions();
+  options.max_distance = 0.5;
+  for (const FitSolver solver : {FitSolver::kClosedForm, FitSolver::kCeres}) {
+    options.solver = solver;
+    options.rejection_refresh = RejectionRefresh::kEveryIteration;
+    const FitResult every_iteration = Fit(grid, scan, Sim3::Identity(), options);
+    options.rejection_refresh = RejectionRefresh::kEveryStage;
+    const FitResult every_stage = Fit(grid, scan, Sim3::Identity(), options);
+    if (solver == FitSolver::kClosedForm) {
+      EXPECT_GT(every_iteration.shell_system->num_updates(), 0)
+          << "the control case should flip some pairs within a stage";
+      EXPECT_EQ(every_stage.shell_system->num_factorizations(), options.schedule.stages);
+      EXPECT_LE(every_stage.shell_system->num_updates(), 1);  // The fit's last iteration.
+    }
+    for (const FitResult* result : {&every_iteration, &every_stage}) {
+      EXPECT_LT(result->rms, 0.05) << FitSolverName(solver);
+    }
+    // Both refresh rules reach the same surface where the scan is; they differ at its edge.
+    double covered_difference = 0.0;
+    for (int i = 0; i < grid.num_vertices(); ++i) {
+      if (grid.positions(i, 0) < 8.0) {
+        covered_difference = std::max(
+            covered_difference,
+            (every_stage.fitted.positions.row(i) - every_iteration.fitted.positions.row(i)).norm());
+      }
+    }
+    EXPECT_LT(covered_difference, 0.05) << FitSolverName(solver);
+  }
+  EXPECT_EQ(ParseRejectionRefresh("stage", "--fit_rejection_refresh"),
+            RejectionRefresh::kEveryStage);
+  EXPECT_THROW(ParseRejectionRefresh("always", "--fit_rejection_refresh"), InputError);
 }
 
 // A landmark pulls its vertex toward a target off the scan: with a heavy weight the vertex

@@ -109,7 +109,10 @@ TEST(RefineAndFit, EqualsRefinementThenFit) {
       RefinePoseByFit(patch, SurfaceIndex(scan), start, ProbeOptions(), options);
   ASSERT_EQ(run.refinement.history.size(), refined.history.size());
   EXPECT_EQ(run.refinement.scan_from_template.scale, refined.scan_from_template.scale);
-  const FitResult fit = Fit(patch, scan, refined.scan_from_template, ProbeOptions());
+  // The final fit reuses the probes' shell system.
+  ASSERT_NE(refined.system, nullptr);
+  FitSession session(patch, refined.scan_from_template, ProbeOptions(), refined.system);
+  const FitResult fit = session.Fit(scan);
   EXPECT_EQ(run.fit.fitted.positions, fit.fitted.positions);
   EXPECT_GE(run.fit.setup_seconds, 0.0);
   EXPECT_GE(run.fit.seconds, run.fit.setup_seconds);

@@ -6,7 +6,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <numeric>
@@ -20,16 +19,13 @@
 #include "facefit/pipeline/align_search.h"
 #include "facefit/pipeline/mirror_plane.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/ceres/loss_registry.h"
 #include "solvers/ceres/sicp_problem.h"
 #include "solvers/closed_form/umeyama.h"
 
 namespace facefit {
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 std::string Str(double value) {
   std::ostringstream out;
@@ -527,7 +523,7 @@ Sim3 LandmarkStart(const Mesh& template_mesh, const std::vector<int>& template_v
 
 AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions& options,
                   const Sim3* given_start) {
-  const auto begin = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   options.Check();
   if (scan.num_triangles() == 0) {
     ThrowExpected("scan", "a mesh with triangles",
@@ -553,7 +549,7 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
 
   const Sim3 centroid_start = CentroidStart(template_mesh, scan, options.estimate_scale);
   Sim3 start = centroid_start;
-  const auto search_begin = std::chrono::steady_clock::now();
+  const Stopwatch search_stopwatch;
   if (given_start != nullptr) {
     start = *given_start;
   } else if (options.init == SicpInit::kGlobal) {
@@ -564,13 +560,13 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
             << search.score << ", scale " << start.scale;
   }
   result.initial_scan_from_template = start;
-  result.search_seconds = Seconds(search_begin);
+  result.search_seconds = search_stopwatch.Seconds();
 
   // The exact closest-point index covers only what the SICP iterations can reach: with a
   // distance limit, the scan within (the limit + 0.05 h for the pose still moving) of the
   // template at the start. The scalp, hair and shoulders beyond cannot pair, so the pairs are
   // those of the whole scan, at a fraction of the index's cost.
-  const auto index_begin = std::chrono::steady_clock::now();
+  const Stopwatch index_stopwatch;
   std::unique_ptr<SurfaceIndex> scan_surface;
   if (options.reject_distance > 0.0) {
     const double h = start.scale * tmpl.radius;
@@ -583,7 +579,7 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   if (scan_surface == nullptr) scan_surface = std::make_unique<SurfaceIndex>(scan);
   std::unique_ptr<SurfaceIndex> template_surface;
   if (options.symmetric) template_surface = std::make_unique<SurfaceIndex>(template_mesh);
-  result.index_seconds = Seconds(index_begin);
+  result.index_seconds = index_stopwatch.Seconds();
 
   const std::vector<int> template_sample =
       RandomSubset(tmpl.positions.rows(), options.sample, options.seed);
@@ -640,7 +636,7 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   result.inlier_fraction =
       InlierFraction(tmpl, RandomSubset(tmpl.positions.rows(), 1000, options.seed + 3), cloud,
                      stage.pose, 0.05);
-  result.seconds = Seconds(begin);
+  result.seconds = stopwatch.Seconds();
   return result;
 }
 

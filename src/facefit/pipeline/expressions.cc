@@ -1,13 +1,13 @@
 #include "facefit/pipeline/expressions.h"
 
 #include <algorithm>
-#include <chrono>
 #include <filesystem>
 #include <set>
 #include <sstream>
 
 #include "facefit/io/read_mesh.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 
 namespace facefit {
 namespace fs = std::filesystem;
@@ -102,10 +102,9 @@ TransferRun TransferExpressions(const Mesh& source_neutral, const ExpressionSet&
   run.kept_triangles = static_cast<int>(transfer.terms().kept.size());
   run.skipped_triangles = target.num_triangles() - run.kept_triangles;
   run.components = transfer.terms().num_components;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   run.shapes = transfer.TransferAll(set.shapes);
-  run.transfer_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.transfer_seconds = stopwatch.Seconds();
   return run;
 }
 

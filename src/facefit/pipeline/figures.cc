@@ -69,6 +69,9 @@ nlohmann::json FitResultToJson(const FitResult& result) {
           {"setup_seconds", result.setup_seconds},
           {"pair_seconds", result.pair_seconds},
           {"solve_seconds", result.solve_seconds},
+          {"factorization_seconds", result.factorization_seconds},
+          {"update_seconds", result.update_seconds},
+          {"triangular_solve_seconds", result.triangular_solve_seconds},
           {"solver", result.solver},
           {"energy_name", result.energy_name}};
 }

@@ -2,7 +2,6 @@
 
 #include <glog/logging.h>
 
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <utility>
@@ -12,21 +11,11 @@
 #include "facefit/pipeline/anderson.h"
 #include "facefit/pipeline/shell_irls.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/ceres/loss_registry.h"
 
 namespace facefit {
 namespace {
-
-class Stopwatch {
- public:
-  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-  double Seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_;
-};
 
 bool IsNonNegativeFinite(double value) { return value >= 0.0 && std::isfinite(value); }
 
@@ -46,6 +35,16 @@ FitSolver ParseFitSolver(const std::string& name, const std::string& where) {
   if (name == "closed_form") return FitSolver::kClosedForm;
   if (name == "ceres") return FitSolver::kCeres;
   ThrowExpected(where, "one of closed_form|ceres", "'" + name + "'");
+}
+
+std::string RejectionRefreshName(RejectionRefresh refresh) {
+  return refresh == RejectionRefresh::kEveryIteration ? "iteration" : "stage";
+}
+
+RejectionRefresh ParseRejectionRefresh(const std::string& name, const std::string& where) {
+  if (name == "iteration") return RejectionRefresh::kEveryIteration;
+  if (name == "stage") return RejectionRefresh::kEveryStage;
+  ThrowExpected(where, "one of iteration|stage", "'" + name + "'");
 }
 
 void ShellFitOptions::Check() const {
@@ -101,7 +100,11 @@ void ShellFitOptions::Check() const {
 
 FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template,
                        const ShellFitOptions& options)
-    : template_(template_mesh), options_(options) {
+    : FitSession(template_mesh, scan_from_template, options, nullptr) {}
+
+FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template,
+                       const ShellFitOptions& options, std::shared_ptr<ShellSystem> system)
+    : template_(template_mesh), options_(options), system_(std::move(system)) {
   const Stopwatch stopwatch;
   options_.Check();
   if (template_.num_triangles() == 0) ThrowExpected("template", "a triangle mesh", "no triangles");
@@ -125,9 +128,16 @@ FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template
     }
   }
   template_boundary_ = BoundaryVertexFlags(template_.triangles, template_.num_vertices());
-  system_ = std::make_shared<ShellSystem>(
-      ComputeShellOperators(aligned_.positions, aligned_.triangles, options_.operators),
-      options_.shell);
+  if (system_ == nullptr) {
+    system_ = std::make_shared<ShellSystem>(
+        ComputeShellOperators(aligned_.positions, aligned_.triangles, options_.operators),
+        options_.shell);
+  } else {
+    CHECK_EQ(system_->num_vertices(), template_.num_vertices()) << "a system of another template";
+    CHECK(system_->options().energy == options_.shell.energy &&
+          system_->options().linear_solver == options_.shell.linear_solver)
+        << "a system built with other shell options";
+  }
   setup_seconds_ = stopwatch.Seconds();
 }
 
@@ -186,6 +196,9 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
                       : "ceres (" + CeresName(options_.ceres.linear_solver) + ", " +
                             CeresName(options_.ceres.trust_region) + ")";
   result.shell_system = system_;
+  const double factorization_start = system_->factorization_seconds();
+  const double update_start = system_->update_seconds();
+  const double solve_start = system_->solve_seconds();
 
   auto find_pairs = [&](const Points& displacements) {
     const Stopwatch pair_stopwatch;
@@ -221,7 +234,9 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
   result.initial_rms = pairs.AcceptedRms();
   result.initial_accepted_fraction = static_cast<double>(pairs.NumAccepted()) / n;
   const ShellOperators& ops = system_->operators();
-  for (const StageCoefficients& coefficients : AnnealingSchedule(options_.schedule)) {
+  const std::vector<StageCoefficients> schedule = AnnealingSchedule(options_.schedule);
+  for (const StageCoefficients& coefficients : schedule) {
+    const bool last_stage = &coefficients == &schedule.back();
     const Stopwatch stage_stopwatch;
     StageReport report;
     report.stage = static_cast<int>(result.stages.size());
@@ -239,6 +254,7 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
       anderson = std::make_unique<AndersonAccelerator>(options_.anderson_depth);
     }
     Objective energy = objective(d, pairs, coefficients);
+    Eigen::VectorXd stage_weights;  // kEveryStage: the weights of the stage's first iteration.
     for (int iteration = 0; iteration < coefficients.iterations; ++iteration) {
       // A landmark's term joins its vertex's pair term: w |d - t|^2 + m |d - q|^2 is
       // (w + m) |d - (w t + m q) / (w + m)|^2 plus a constant (exact without a robust loss;
@@ -253,6 +269,17 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
                           landmark_weight * (options_.landmark_positions.row(l) - rest.row(v))) /
                          total;
         weights(v) = total;
+      }
+      if (options_.rejection_refresh == RejectionRefresh::kEveryStage) {
+        // The fit's last solve takes the final rules too, so the result's pairs are the ones
+        // fitted.
+        if (iteration == 0 || (last_stage && iteration + 1 == coefficients.iterations)) {
+          stage_weights = weights;
+        }
+        for (int i = 0; i < n; ++i) {
+          if (stage_weights(i) > 0.0 && !(weights(i) > 0.0)) targets.row(i) = d.row(i);
+        }
+        weights = stage_weights;
       }
       const Stopwatch solve_stopwatch;
       // image = G(d): the minimiser for the pairs found from d, warm-started at d.
@@ -300,6 +327,8 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
         next_pairs = find_pairs(next);
         next_energy = objective(next, next_pairs, coefficients);
       }
+      VLOG(2) << "stage " << report.stage << " iteration " << iteration << ": vertices moved "
+              << std::sqrt((next - d).rowwise().squaredNorm().mean()) / h << " h (RMS)";
       d = std::move(next);
       pairs = std::move(next_pairs);
       energy = next_energy;
@@ -331,6 +360,9 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
   if (template_.has_normals()) {
     result.fitted.normals = VertexNormals(result.fitted.positions, result.fitted.triangles);
   }
+  result.factorization_seconds = system_->factorization_seconds() - factorization_start;
+  result.update_seconds = system_->update_seconds() - update_start;
+  result.triangular_solve_seconds = system_->solve_seconds() - solve_start;
   result.seconds = stopwatch.Seconds() + setup_seconds_;
   return result;
 }

@@ -44,6 +44,22 @@ enum class FitSolver {
 std::string FitSolverName(FitSolver solver);
 FitSolver ParseFitSolver(const std::string& name, const std::string& where);
 
+// When the fit's rejection rules (which pairs carry weight) are re-decided.
+enum class RejectionRefresh {
+  // Every iteration (the paper): each weight change alters the shell system's matrix, so every
+  // iteration updates the factorisation (rank-one updates, ~0.3 ms per changed pair on the ICT
+  // template; 100-300 pairs flip per iteration on a whole head).
+  kEveryIteration,
+  // At each stage's first iteration (and the fit's last one), so the other solves of a stage
+  // reuse its factorisation unchanged: a vertex whose pair a later iteration rejects keeps its
+  // position as its target (it stays put rather than being freed), one it accepts follows the
+  // shell until the next stage.
+  kEveryStage,
+};
+// "iteration" / "stage"; the parser throws InputError naming `where`.
+std::string RejectionRefreshName(RejectionRefresh refresh);
+RejectionRefresh ParseRejectionRefresh(const std::string& name, const std::string& where);
+
 struct ShellFitOptions {
   // Energy, closed-form backend and CG settings (shell_system.h). Defaults: paper energy (eq. 5),
   // CHOLMOD supernodal.
@@ -70,6 +86,12 @@ struct ShellFitOptions {
   // Reject pairs farther than this multiple of the median accepted distance (>= 0; 0 disables).
   // Default 0.
   double max_distance_median_multiple = 0.0;
+  // When the rejections are re-decided. Default kEveryStage: as accurate as every iteration or
+  // more (bench-fit, 3 cases each, from SICP's pose: synthetic 2.37 vs 2.45 mm, MeshMonk 3.07 vs
+  // 3.09, ICT 0.805 vs 0.810, whole heads 5.44 vs 5.52; from the exact pose within 0.05 mm),
+  // and a whole head's iterations no longer update the factorisation for 100-300 flipped pairs
+  // each. configs/paper.flags keeps kEveryIteration.
+  RejectionRefresh rejection_refresh = RejectionRefresh::kEveryStage;
 
   // Robust loss on the fit residuals |d_i - (c_i - p_i)|, a name of
   // solvers/ceres/loss_registry.h. Default "none" (the paper: w_i in {0, 1}).
@@ -158,6 +180,11 @@ struct FitResult {
   double setup_seconds = 0.0;
   double pair_seconds = 0.0;
   double solve_seconds = 0.0;
+  // Closed form only, the parts of solve_seconds: numeric factorisations, low-rank factor
+  // updates, and triangular solves (0 with Ceres).
+  double factorization_seconds = 0.0;
+  double update_seconds = 0.0;
+  double triangular_solve_seconds = 0.0;
   std::string solver;        // "closed_form (cholmod)", "ceres (sparse_normal_cholesky, ...)".
   std::string energy_name;   // "paper" or "variational".
   std::string ceres_report;  // Ceres' FullReport() of the last solve (solver == kCeres).
@@ -178,6 +205,12 @@ class FitSession {
   // InputError for invalid options or a template without triangles or with area-less vertices.
   FitSession(const Mesh& template_mesh, const Sim3& scan_from_template,
              const ShellFitOptions& options);
+  // The same, reusing `system` (another session's shell_system() on the same template with the
+  // same options.shell and options.operators; null builds one): the operators are invariant to
+  // the template's pose (a similarity), so pose-refinement rounds, tracked frames and a batch of
+  // scans skip the setup (operators, their products, the symbolic analysis).
+  FitSession(const Mesh& template_mesh, const Sim3& scan_from_template,
+             const ShellFitOptions& options, std::shared_ptr<ShellSystem> system);
 
   // Fits the template to `scan` (needs triangles). initial_positions (#V by 3, scan frame; may be
   // null) overrides options.initial_positions. Throws InputError when a part of the template

@@ -2,12 +2,12 @@
 
 #include <glog/logging.h>
 
-#include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
 
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/closed_form/umeyama.h"
 
 namespace facefit {
@@ -25,11 +25,11 @@ void PoseRefineOptions::Check() const {
 }
 
 PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& scan_index,
-                                 const Sim3& scan_from_template,
-                                 const ShellFitOptions& fit_options,
-                                 const PoseRefineOptions& options) {
+                                 const Sim3& scan_from_template, const ShellFitOptions& fit_options,
+                                 const PoseRefineOptions& options,
+                                 std::shared_ptr<ShellSystem> system) {
   options.Check();
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   PoseRefineResult result;
   result.scan_from_template = scan_from_template;
   ShellFitOptions probe = fit_options;
@@ -38,7 +38,8 @@ PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& 
   probe.keep_stage_positions = false;
   probe.initial_positions.resize(0, 3);
   for (int round = 0; round < options.rounds; ++round) {
-    FitSession session(template_mesh, result.scan_from_template, probe);
+    FitSession session(template_mesh, result.scan_from_template, probe, system);
+    system = session.shell_system();
     const FitResult fit = session.Fit(scan_index);
     Eigen::VectorXd weights(template_mesh.num_vertices());
     for (int i = 0; i < weights.size(); ++i) {
@@ -62,7 +63,13 @@ PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& 
             << ", mean vertex motion " << motion << " (h = " << fit.template_size << ")";
     if (motion < options.tolerance * fit.template_size) break;
   }
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (system != nullptr) {
+    VLOG(1) << "pose refinement: " << system->num_factorizations() << " factorisations ("
+            << system->factorization_seconds() << " s), " << system->num_updates()
+            << " factor updates (" << system->update_seconds() << " s)";
+  }
+  result.system = std::move(system);
+  result.seconds = stopwatch.Seconds();
   return result;
 }
 
@@ -70,14 +77,14 @@ RefinedFitResult RefineAndFit(const Mesh& template_mesh, const Mesh& scan,
                               const Sim3& scan_from_template, const ShellFitOptions& fit_options,
                               const PoseRefineOptions& options) {
   if (scan.num_triangles() == 0) ThrowExpected("scan", "a triangle mesh", "no triangles");
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const auto scan_index = std::make_shared<const SurfaceIndex>(scan);
-  const double index_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double index_seconds = stopwatch.Seconds();
   RefinedFitResult result;
   result.refinement =
       RefinePoseByFit(template_mesh, *scan_index, scan_from_template, fit_options, options);
-  FitSession session(template_mesh, result.refinement.scan_from_template, fit_options);
+  FitSession session(template_mesh, result.refinement.scan_from_template, fit_options,
+                     result.refinement.system);
   result.fit = session.Fit(*scan_index);
   result.fit.scan_index = scan_index;
   result.fit.setup_seconds += index_seconds;

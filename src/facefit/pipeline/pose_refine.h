@@ -11,6 +11,7 @@
 //   pose_k+1 = argmin_{s,R,t} sum_i w_i |s R p_i + t - fit_k(p_i)|^2,   w_i = 1 if accepted
 //
 // converges in a few rounds; the final fit then starts from the refined pose.
+#include <memory>
 #include <vector>
 
 #include "facefit/geometry/closest_point.h"
@@ -42,14 +43,19 @@ struct PoseRefineResult {
   // Mean motion of the template's vertices per round (scan units).
   std::vector<double> vertex_motion;
   double seconds = 0.0;           // Wall time of the probe fits.
+  // The probe fits' shell system (null without rounds), which the final fit reuses
+  // (FitSession's system constructor) instead of building the same operators and symbolic
+  // analysis again.
+  std::shared_ptr<ShellSystem> system;
 };
 
 // The probe fits use `fit_options` with options.probe_stages stages and the closed-form solver
-// (the probe only has to place the vertices; its solver does not change its minimiser).
+// (the probe only has to place the vertices; its solver does not change its minimiser), and one
+// shell system: `system` when given (built with fit_options' shell options), else their own.
 PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& scan_index,
-                                 const Sim3& scan_from_template,
-                                 const ShellFitOptions& fit_options,
-                                 const PoseRefineOptions& options);
+                                 const Sim3& scan_from_template, const ShellFitOptions& fit_options,
+                                 const PoseRefineOptions& options,
+                                 std::shared_ptr<ShellSystem> system = nullptr);
 
 // RefinePoseByFit, then the final fit from the refined pose, with one closest-point index of the
 // scan for both. The index build counts as the fit's setup time, as in FitSession::Fit(const

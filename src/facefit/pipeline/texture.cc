@@ -3,7 +3,6 @@
 #include <glog/logging.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <deque>
 #include <filesystem>
@@ -16,15 +15,12 @@
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
 #include "facefit/util/parallel.h"
+#include "facefit/util/stopwatch.h"
 
 namespace facefit {
 namespace {
 
 namespace fs = std::filesystem;
-
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // Disjoint sets over scan triangles (charts).
 class UnionFind {
@@ -419,7 +415,7 @@ TextureResult ReconstructTexture(const Mesh& fitted, const std::vector<PairStatu
   const int num_vertices = fitted.num_vertices();
   CHECK_EQ(static_cast<int>(status.size()), num_vertices);
   CHECK_EQ(system->num_vertices(), num_vertices);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   TextureResult result;
   result.warning = appearance.warning();
 
@@ -518,18 +514,18 @@ TextureResult ReconstructTexture(const Mesh& fitted, const std::vector<PairStatu
     }
     result.textured.texture_path = appearance.image_path();
   }
-  result.solve_seconds = SecondsSince(start);
+  result.solve_seconds = stopwatch.Seconds();
 
   // 3. The atlas in the template's UV layout.
-  const auto atlas_start = std::chrono::steady_clock::now();
+  const Stopwatch atlas_stopwatch;
   if (!fitted.has_uvs()) {
     result.atlas_warning =
         "the template has no texture coordinates, so there is no UV layout to bake an atlas into";
   } else {
     BakeAtlas(fitted, closest, scan_index, appearance, result.colors, rules, options, &result);
   }
-  result.atlas_seconds = SecondsSince(atlas_start);
-  result.seconds = SecondsSince(start);
+  result.atlas_seconds = atlas_stopwatch.Seconds();
+  result.seconds = stopwatch.Seconds();
   return result;
 }
 

@@ -141,6 +141,25 @@ TEST_P(ShellSystemTest, LowRankUpdateOfTheFactorEqualsARefactorisation) {
   EXPECT_LT((updated.Solve(t) - expected).norm(), kUpdateTolerance * expected.norm());
 }
 
+TEST_P(ShellSystemTest, FactorizingUnchangedInputsAgainDoesNothing) {
+  const Mesh mesh = BumpyGrid(10, 8.0);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  ShellSystem system(ComputeShellOperators(mesh.positions, mesh.triangles), options);
+  const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.6, 3);
+  system.Factorize(5.0, 2.0, 2.0, w);
+  const Eigen::MatrixXd first = system.Solve(SmoothTargets(mesh.positions, 0.7));
+  system.Factorize(5.0, 2.0, 2.0, w);
+  EXPECT_EQ(system.num_factorizations(), 1);
+  EXPECT_EQ(system.num_updates(), 0);
+  EXPECT_EQ(system.Solve(SmoothTargets(mesh.positions, 0.7)), first);
+  EXPECT_GT(system.factorization_seconds(), 0.0);
+  EXPECT_GT(system.solve_seconds(), 0.0);
+  EXPECT_EQ(system.update_seconds(), 0.0);
+  system.Factorize(5.0, 2.0, 3.0, w);  // A new kc: refactorised.
+  EXPECT_EQ(system.num_factorizations(), 2);
+}
+
 TEST_P(ShellSystemTest, AConstantTargetIsReachedExactly) {
   // Translations cost no shell energy, so matching every vertex to the same offset is exact.
   const Mesh sphere = testing::MakeSphere(10, 16, 2.0);
