@@ -86,11 +86,12 @@ struct ShellFitOptions {
   // Reject pairs farther than this multiple of the median accepted distance (>= 0; 0 disables).
   // Default 0.
   double max_distance_median_multiple = 0.0;
-  // When the rejections are re-decided. Default kEveryStage: as accurate as every iteration or
-  // more (bench-fit, 3 cases each, from SICP's pose: synthetic 2.37 vs 2.45 mm, MeshMonk 3.07 vs
-  // 3.09, ICT 0.805 vs 0.810, whole heads 5.44 vs 5.52; from the exact pose within 0.05 mm),
-  // and a whole head's iterations no longer update the factorisation for 100-300 flipped pairs
-  // each. configs/paper.flags keeps kEveryIteration.
+  // When the rejections are re-decided. Default kEveryStage: from SICP's pose as accurate as
+  // every iteration or more (bench-fit, mean vertex error: synthetic 2.37 vs 2.45 mm, MeshMonk
+  // 3.07 vs 3.09, ICT 0.805 vs 0.810, 3 cases each; 8 whole heads 3.81 vs 3.83), from the exact
+  // pose within 0.04 mm but on whole heads (2.54 vs 2.45), at 13-25 % less fit time (20 % on
+  // whole heads, whose iterations otherwise update the factorisation for 100-300 flipped pairs
+  // each). configs/paper.flags keeps kEveryIteration.
   RejectionRefresh rejection_refresh = RejectionRefresh::kEveryStage;
 
   // Robust loss on the fit residuals |d_i - (c_i - p_i)|, a name of
