@@ -112,6 +112,9 @@ TEST(BadInput, UnknownEnumValueIsRefused) {
   const std::string dir = testing::MakeTempDir("bad_input");
   ExpectRefused(RunFacefit("synth-scan --out_dir=" + dir + "/o --format=stl"), "--format");
   ExpectRefused(RunFacefit("synth-scan --out_dir=" + dir + "/o --unit=furlong"), "unit");
+  ExpectRefused(RunFacefit("fit --template=t.obj --scan=s.ply --out_mesh=" + dir +
+                           "/f.obj --fit_rejection_refresh=always"),
+                "--fit_rejection_refresh");
 }
 
 TEST(BadInput, MissingRequiredFlagIsRefused) {

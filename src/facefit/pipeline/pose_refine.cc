@@ -26,8 +26,7 @@ void PoseRefineOptions::Check() const {
 
 PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& scan_index,
                                  const Sim3& scan_from_template, const ShellFitOptions& fit_options,
-                                 const PoseRefineOptions& options,
-                                 std::shared_ptr<ShellSystem> system) {
+                                 const PoseRefineOptions& options) {
   options.Check();
   const Stopwatch stopwatch;
   PoseRefineResult result;
@@ -37,6 +36,7 @@ PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& 
   probe.solver = FitSolver::kClosedForm;
   probe.keep_stage_positions = false;
   probe.initial_positions.resize(0, 3);
+  std::shared_ptr<ShellSystem> system;
   for (int round = 0; round < options.rounds; ++round) {
     FitSession session(template_mesh, result.scan_from_template, probe, system);
     system = session.shell_system();

@@ -50,12 +50,11 @@ struct PoseRefineResult {
 };
 
 // The probe fits use `fit_options` with options.probe_stages stages and the closed-form solver
-// (the probe only has to place the vertices; its solver does not change its minimiser), and one
-// shell system: `system` when given (built with fit_options' shell options), else their own.
+// (the probe only has to place the vertices; its solver does not change its minimiser), all on
+// one shell system.
 PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& scan_index,
                                  const Sim3& scan_from_template, const ShellFitOptions& fit_options,
-                                 const PoseRefineOptions& options,
-                                 std::shared_ptr<ShellSystem> system = nullptr);
+                                 const PoseRefineOptions& options);
 
 // RefinePoseByFit, then the final fit from the refined pose, with one closest-point index of the
 // scan for both. The index build counts as the fit's setup time, as in FitSession::Fit(const
