@@ -27,7 +27,6 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
@@ -53,6 +52,7 @@
 #include "facefit/synth/head_case.h"
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/closed_form/umeyama.h"
 
 DEFINE_int32(bench_align_per_set, 16, "Cases per case set (>= 1).");
@@ -74,10 +74,6 @@ DEFINE_string(bench_align_data_dir, "",
 
 namespace facefit::app {
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 std::vector<std::string> SplitCommas(const std::string& text) {
   std::vector<std::string> items;
@@ -586,12 +582,12 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   std::vector<double> scan_vertices;
   std::vector<double> truth_fit_errors;  // Per case; NaN but for head cases.
   const ShellFitOptions fit_options = ShellFitOptionsFromFlags();
-  const auto begin = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   double generation_seconds = 0.0;
   for (int index = 0; index < source.size(); ++index) {
-    const auto generation_begin = std::chrono::steady_clock::now();
+    const Stopwatch generation_stopwatch;
     const BenchCase c = source.Make(index);
-    generation_seconds += Seconds(generation_begin);
+    generation_seconds += generation_stopwatch.Seconds();
     case_sets.push_back(c.set);
     scan_vertices.push_back(c.scan.num_vertices());
     const bool penalty = c.set == "head";
@@ -637,10 +633,12 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   std::cout << "facefit bench-align: " << source.size() << " cases (" << FLAGS_bench_align_per_set
             << " per set), scans " << Fixed(Median(scan_vertices) / 1000.0, 0)
             << "k vertices (median), units mm/cm/m, template/scan scale 1e-3..1e3, heads turned "
-               "up to 30 deg, scalp+hair+ears+neck+shoulders (head set: the head's own, turned by yaw/pitch "
+               "up to 30 deg, scalp+hair+ears+neck+shoulders (head set: the head's own, turned by "
+               "yaw/pitch "
                "up to 20 and roll up to 10 deg), holes, noise. Success: rotation < "
                "2 deg, scale < 2 %, centroid < 2 % of face width. Cases generated in "
-            << Fixed(generation_seconds, 1) << " s; total " << Fixed(Seconds(begin), 1) << " s.\n\n";
+            << Fixed(generation_seconds, 1) << " s; total " << Fixed(stopwatch.Seconds(), 1)
+            << " s.\n\n";
   std::cout << "| config | ";
   for (const std::string& set : source.sets()) std::cout << set << " | ";
   std::cout << "all | median rot (deg) | median scale (%) | median centroid (% width) | median "

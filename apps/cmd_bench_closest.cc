@@ -5,7 +5,6 @@
 #include <glog/logging.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -21,6 +20,7 @@
 #include "facefit/mesh/normals.h"
 #include "facefit/mesh/topology.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 
 DEFINE_string(bench_closest_queries, "10000,100000",
               "Comma-separated query counts to time (each a positive integer).");
@@ -153,10 +153,9 @@ template <typename Work>
 double BestSeconds(int repeats, const Work& work) {
   double best = std::numeric_limits<double>::infinity();
   for (int r = 0; r < repeats; ++r) {
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch stopwatch;
     work();
-    const auto stop = std::chrono::steady_clock::now();
-    best = std::min(best, std::chrono::duration<double>(stop - start).count());
+    best = std::min(best, stopwatch.Seconds());
   }
   return best;
 }
@@ -172,10 +171,9 @@ int RunBenchClosest(const std::vector<std::string>& positional) {
   options.Check();
 
   const Mesh scan = MakeRangeScan(options.grid, options.seed);
-  const auto build_start = std::chrono::steady_clock::now();
+  const Stopwatch build_stopwatch;
   const SurfaceIndex index(scan);
-  const double build_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
+  const double build_seconds = build_stopwatch.Seconds();
   const int boundary = static_cast<int>(BoundaryLoops(scan.triangles, scan.num_vertices()).size());
   std::printf("scan: %d vertices, %d triangles, %d boundary loops, mean edge %.3f mm; "
               "index built in %.1f ms\n",

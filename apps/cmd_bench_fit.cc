@@ -36,7 +36,6 @@
 #include <sys/resource.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -59,6 +58,7 @@
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/closed_form/umeyama.h"
 
 DEFINE_string(bench_fit_sets, "synth,meshmonk,ict,demoface,speed",
@@ -86,10 +86,6 @@ DEFINE_string(bench_fit_out, "", "Optional JSON file with every row of the table
 
 namespace facefit::app {
 namespace {
-
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // User + system CPU seconds of this process so far (all threads). Reported beside wall times
 // because the reference machine is shared: wall time then includes waiting for a core.
@@ -559,11 +555,12 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
   for (const std::string& solver : solvers) {
     ShellFitOptions options = base;
     options.solver = ParseFitSolver(solver, "--bench_fit_solvers");
-    const double start = Now(), start_cpu = CpuSeconds();
+    const Stopwatch stopwatch;
+    const double start_cpu = CpuSeconds();
     const AlignResult align = Align(*c.template_mesh, c.scan, sicp_options);
-    const double align_seconds = Now() - start;
+    const double align_seconds = stopwatch.Seconds();
     const FitResult fit = Fit(*c.template_mesh, c.scan, align.scan_from_template, options);
-    const double total = Now() - start, total_cpu = CpuSeconds() - start_cpu;
+    const double total = stopwatch.Seconds(), total_cpu = CpuSeconds() - start_cpu;
     if (solver == "closed_form") closed_form_seconds = total;
     std::printf("  %-11s %s energy: align %.3f s + fit %.3f s = %.3f s wall, %.3f s CPU",
                 solver.c_str(), fit.energy_name.c_str(), align_seconds, fit.seconds, total,

@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -16,6 +15,7 @@
 #include "apps/flags_common.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 
 DEFINE_int32(bench_io_vertices, 100000,
              "Approximate vertex count of the benchmark mesh (a square grid with noise); >= 100.");
@@ -61,11 +61,11 @@ template <typename Function>
 Timing MedianTiming(int runs, Function function) {
   std::vector<double> wall, cpu;
   for (int run = 0; run < runs; ++run) {
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch stopwatch;
     const std::clock_t cpu_start = std::clock();
     function();
     cpu.push_back(static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
-    wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    wall.push_back(stopwatch.Seconds());
   }
   std::nth_element(wall.begin(), wall.begin() + wall.size() / 2, wall.end());
   std::nth_element(cpu.begin(), cpu.begin() + cpu.size() / 2, cpu.end());

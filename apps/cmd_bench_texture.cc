@@ -24,7 +24,6 @@
 #include <gflags/gflags.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -47,6 +46,7 @@
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 
 DEFINE_int32(bench_texture_cases, 3,
              "Synthetic faces (seeds 1..N), each in 4 variants, in [1, 50].");
@@ -66,10 +66,6 @@ constexpr double kColorGoal = 3.0;  // Mean colour error on measured vertices, o
 constexpr double kPsnrGoal = 30.0;  // Atlas PSNR inside the covered charts, dB.
 constexpr double kTimeGoal = 0.10;  // Texture step / fit time on a 100k-point scan.
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
 std::string DataPath(const std::string& relative) {
   return DataPathIn(FLAGS_bench_texture_data_dir, "--bench_texture_data_dir", relative);
 }
@@ -85,7 +81,7 @@ struct TimedFit {
 TimedFit AlignAndFit(const Mesh& template_mesh, const Mesh& scan, const ShellFitOptions& options,
                      const Sim3* exact_pose = nullptr) {
   TimedFit out;
-  const double start = Now();
+  const Stopwatch stopwatch;
   if (exact_pose != nullptr) {
     out.align.scan_from_template = out.align.initial_scan_from_template = *exact_pose;
     out.align.converged = true;
@@ -93,7 +89,7 @@ TimedFit AlignAndFit(const Mesh& template_mesh, const Mesh& scan, const ShellFit
     out.align = Align(template_mesh, scan, SicpOptionsFromFlags());
   }
   out.fit = Fit(template_mesh, scan, out.align.scan_from_template, options);
-  out.seconds = Now() - start;
+  out.seconds = stopwatch.Seconds();
   return out;
 }
 
@@ -196,11 +192,11 @@ bool RunSpeed(const ShellFitOptions& options) {
   const ScanCase scan_case = MakeScanCase(scene, CaseOptions(), 200);
   const std::string dir = (fs::path(FLAGS_bench_texture_out_dir) / "speed").string();
   WriteScanCase(dir, scan_case, "obj");
-  const double load_start = Now();
+  const Stopwatch load_stopwatch;
   const std::string scan_path = dir + "/scan.obj";
   const Mesh scan = ReadMesh(scan_path);
   const ScanAppearance appearance(scan, scan_path, TextureOptions());
-  const double load_seconds = Now() - load_start;
+  const double load_seconds = load_stopwatch.Seconds();
   const TimedFit f = AlignAndFit(template_mesh, scan, options);
   const TextureRun run = TextureOfFit(dir + "/texture", f.fit, appearance, scan, options,
                                       TextureOptionsFromFlags(), /*print=*/false);

@@ -20,7 +20,6 @@
 #include <glog/logging.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -38,6 +37,7 @@
 #include "facefit/pipeline/pose_refine.h"
 #include "facefit/synth/head_case.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/ceres/transfer_problem.h"
 #include "solvers/closed_form/deformation_transfer.h"
 #include "solvers/closed_form/umeyama.h"
@@ -56,10 +56,6 @@ constexpr double kAddedBoundMm = 0.3;  // The issue's goal for what transfer add
 
 std::string DataPath(const std::string& relative) {
   return DataPathIn(FLAGS_bench_transfer_data_dir, "--bench_transfer_data_dir", relative);
-}
-
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 double Diagonal(const Points& points) {
@@ -158,11 +154,11 @@ void Speed(const Mesh& neutral, const ExpressionSet& set) {
   input.gradients = TargetGradients(terms, neutral.positions, set.shapes[which]);
   input.anchors = terms.anchors;
   input.start = target.positions;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   Points ceres_vertices, ceres_fourth;
   const ceres::Solver::Summary summary = SolveTransferCeres(input, &ceres_vertices, &ceres_fourth);
   PlaceComponents(terms, target.positions, neutral.positions, set.shapes[which], &ceres_vertices);
-  const double ceres_seconds = Seconds(start);
+  const double ceres_seconds = stopwatch.Seconds();
   const double closed_energy = TransferEnergy(terms, input.gradients, closed_vertices, closed_fourth);
 
   std::printf("## Speed: %d vertices, %zu expressions, median of %zu runs\n\n",

@@ -20,7 +20,6 @@
 #include <glog/logging.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -42,6 +41,7 @@
 #include "facefit/pipeline/schedule.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/ceres/loss_registry.h"
 #include "solvers/ceres/shell_problem.h"
 #include "solvers/closed_form/shell_system.h"
@@ -89,10 +89,6 @@ constexpr double kAgreementTolerance = 1e-6;
 struct SkippedVariant : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
-
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 struct Variant {
   std::string name;
@@ -236,10 +232,10 @@ Points SolveClosedForm(const LinearProblem& problem, const Variant& v, ShellEner
   options.energy = energy;
   options.linear_solver = v.backend;
   ShellSystem system(problem.session->shell_system()->operators(), options);
-  const double start = Now();
+  const Stopwatch stopwatch;
   system.Factorize(problem.k.ks, problem.k.kb, problem.k.kc, problem.weights);
   Points d = system.Solve(problem.targets);
-  row->seconds = Now() - start;
+  row->seconds = stopwatch.Seconds();
   row->iterations = v.backend == ShellLinearSolver::kConjugateGradient
                         ? system.last_cg_iterations()
                         : system.num_factorizations();
@@ -263,7 +259,7 @@ Points SolveCeres(const LinearProblem& problem, const Variant& v, ShellEnergy en
                          " (dense Jacobian)");
   }
   Points d = Points::Zero(n, 3);
-  const double start = Now();
+  const Stopwatch stopwatch;
   ShellProblem shell(&d);
   const ShellOperators& ops = session.shell_system()->operators();
   if (energy == ShellEnergy::kPaper) {
@@ -275,7 +271,7 @@ Points SolveCeres(const LinearProblem& problem, const Variant& v, ShellEnergy en
   }
   shell.AddFit(problem.targets, problem.weights, problem.k.kc, nullptr);
   const ceres::Solver::Summary summary = shell.Solve(options);
-  row->seconds = Now() - start;
+  row->seconds = stopwatch.Seconds();
   row->iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
   VLOG(1) << v.name << ":\n" << summary.FullReport();
   if (!summary.IsSolutionUsable()) {

@@ -15,7 +15,6 @@
 #include <glog/logging.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -41,6 +40,7 @@
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/closed_form/umeyama.h"
 
 DEFINE_int32(demo_template_vertices, 6000,
@@ -57,10 +57,6 @@ DEFINE_string(data_dir, "",
 namespace facefit::app {
 namespace {
 namespace fs = std::filesystem;
-
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 std::string Seconds(double seconds) {
   char buffer[32];
@@ -95,12 +91,12 @@ RunSummary AlignFitReport(const std::string& run_dir, const Mesh& template_mesh,
                                         figures.end());
   }
 
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   const RunSummary summary =
       WriteRunWithReport(run_dir, template_mesh, scan, align, &fit,
                          VerdictJson(template_mesh, align, fit, /*print=*/true), flags,
                          report_options);
-  std::cout << "  report " << Seconds(SecondsSince(start)) << std::endl;
+  std::cout << "  report " << Seconds(stopwatch.Seconds()) << std::endl;
   return summary;
 }
 
@@ -257,7 +253,7 @@ int RunDemo(const std::vector<std::string>& positional) {
     throw InputError(std::string("--demo_template_vertices: ") + error.what());
   }
   MakeDirectories(out_dir);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   std::vector<std::pair<std::string, std::string>> runs;
   std::cout << "facefit demo -> " << out_dir << std::endl;
 
@@ -326,7 +322,7 @@ int RunDemo(const std::vector<std::string>& positional) {
               << ")" << std::endl;
   }
   WriteIndex(out_dir, runs);
-  std::cout << "demo done in " << Seconds(SecondsSince(start)) << ": open "
+  std::cout << "demo done in " << Seconds(stopwatch.Seconds()) << ": open "
             << (fs::path(out_dir) / "index.html").string() << std::endl;
   return 0;
 }

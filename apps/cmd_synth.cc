@@ -4,7 +4,6 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -19,6 +18,7 @@
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 
 // Faces.
 DEFINE_int32(resolution, 8000,
@@ -246,13 +246,13 @@ int RunSynthScan(const std::vector<std::string>& positional) {
   CheckFormat();
   const CaseOptions options = CaseOptionsFromFlags();
   const SynthFaceOptions face = SynthFaceOptionsFromFlags(true);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch template_stopwatch;
   const FaceModel model(TemplateOptionsFromFlags());
-  const auto built = std::chrono::steady_clock::now();
+  const double template_seconds = template_stopwatch.Seconds();
+  const Stopwatch scan_stopwatch;
   ScanCase scan_case = MakeSynthScanCase(model, face, options, FLAGS_seed);
-  const auto scanned = std::chrono::steady_clock::now();
-  VLOG(1) << "template " << std::chrono::duration<double>(built - start).count() << " s, scene + scan "
-          << std::chrono::duration<double>(scanned - built).count() << " s";
+  VLOG(1) << "template " << template_seconds << " s, scene + scan " << scan_stopwatch.Seconds()
+          << " s";
   WriteCase("synth-scan", &scan_case, scan_case.range_image);
   return 0;
 }
@@ -285,12 +285,11 @@ int RunSynthSequence(const std::vector<std::string>& positional) {
   const SynthFaceOptions face = SynthFaceOptionsFromFlags(false);
   const ExpressionRamps ramps = ParseExpressionRamps(FLAGS_expression, "--expression");
   const FaceModel model(TemplateOptionsFromFlags());
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   WriteSynthSequence(FLAGS_out_dir, model, face, ramps, FLAGS_frames, FLAGS_fps, options, FLAGS_seed,
                      FLAGS_format, CommandJson("synth-sequence"));
   std::cout << FLAGS_out_dir << ": " << FLAGS_frames << " frames at " << FLAGS_fps << " fps ("
-            << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
-            << " s)\n";
+            << stopwatch.Seconds() << " s)\n";
   return 0;
 }
 
@@ -298,9 +297,9 @@ template <typename Function>
 double MedianSeconds(int repeats, Function function) {
   std::vector<double> seconds;
   for (int run = 0; run < repeats; ++run) {
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch stopwatch;
     function();
-    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    seconds.push_back(stopwatch.Seconds());
   }
   std::nth_element(seconds.begin(), seconds.begin() + seconds.size() / 2, seconds.end());
   return seconds[seconds.size() / 2];
@@ -338,10 +337,9 @@ int RunBenchScan(const std::vector<std::string>& positional) {
   }
   TemplateOptions template_options;
   template_options.target_vertices = FLAGS_bench_scan_vertices;
-  const auto build_start = std::chrono::steady_clock::now();
+  const Stopwatch build_stopwatch;
   const FaceModel model(template_options);
-  const double build_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
+  const double build_seconds = build_stopwatch.Seconds();
   CaseOptions options;
   const SynthFaceOptions face;
   const FaceScene scene = SynthFaceScene(model, RandomIdentity(1), {}, face.color, SynthSkin(1), true);
@@ -367,13 +365,12 @@ int RunBenchScan(const std::vector<std::string>& positional) {
     if (hits.surface[pixel] >= 0) sample.push_back(pixel);
   }
   double max_difference = 0.0;
-  const auto brute_start = std::chrono::steady_clock::now();
+  const Stopwatch brute_stopwatch;
   for (int pixel : sample) {
     const double t = BruteForceDepth(face_surface.mesh, camera.RayDirection(pixel / camera.cols, pixel % camera.cols));
     max_difference = std::max(max_difference, std::abs(t - hits.depth[pixel]) / hits.depth[pixel]);
   }
-  const double brute_per_ray =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - brute_start).count() / sample.size();
+  const double brute_per_ray = brute_stopwatch.Seconds() / sample.size();
   const double cast_per_pixel = cast_seconds / hits.num_pixels();
   std::printf("%-44s %14s\n", "quantity", "value");
   std::printf("%-44s %14d\n", "face mesh vertices", model.num_vertices());

@@ -1,6 +1,5 @@
 #include "apps/flags_texture.h"
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -11,6 +10,7 @@
 #include "facefit/render/mesh_pictures.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 
 DEFINE_string(
     texture_dir, "",
@@ -71,10 +71,9 @@ TextureRun RunTexture(const std::string& dir, const Mesh& fitted,
   TextureRun run;
   run.result = ReconstructTexture(fitted, status, scan_index, appearance, system, last.ks, last.kb,
                                   last.kc, rules, options);
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   if (!dir.empty()) run.written = WriteTextureOutputs(dir, fitted, run.result, appearance);
-  run.write_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  run.write_seconds = stopwatch.Seconds();
   const TextureResult& r = run.result;
   if (!print) return run;
   if (!r.warning.empty()) std::printf("texture warning: %s\n", r.warning.c_str());

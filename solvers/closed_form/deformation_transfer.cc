@@ -5,13 +5,13 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/Sparse>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <string>
 
 #include "facefit/geometry/deformation_gradient.h"
 #include "facefit/mesh/topology.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/closed_form/umeyama.h"
 
 namespace facefit {
@@ -39,10 +39,6 @@ Eigen::Matrix3d ExpressionFrame(const Points& expression, const Eigen::Vector3i&
   const double length = n.norm();
   frame.col(2) = length > 0.0 ? Eigen::Vector3d(n / std::sqrt(length)) : Eigen::Vector3d::Zero();
   return frame;
-}
-
-double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 }  // namespace
@@ -198,7 +194,7 @@ DeformationTransfer::DeformationTransfer(const Mesh& source_neutral, const Mesh&
                                          const DeformationTransferOptions& options)
     : source_neutral_(source_neutral.positions), target_(target.positions),
       solver_(std::make_unique<Solver>()) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   terms_ = MakeTransferTerms(source_neutral, target, options);
   const int num_vertices = terms_.num_vertices;
   const int num_kept = static_cast<int>(terms_.kept.size());
@@ -251,7 +247,7 @@ DeformationTransfer::DeformationTransfer(const Mesh& source_neutral, const Mesh&
   // Every component is connected and has its anchor held, so K is positive definite; failure
   // here means a bug, not bad input.
   CHECK(solver_->factor.info() == Eigen::Success) << "deformation transfer matrix not positive definite";
-  setup_seconds_ = Seconds(start);
+  setup_seconds_ = stopwatch.Seconds();
 }
 
 DeformationTransfer::~DeformationTransfer() = default;

@@ -4,7 +4,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <nanoflann.hpp>
 #include <numeric>
@@ -15,6 +14,7 @@
 #include "facefit/mesh/topology.h"
 #include "facefit/util/errors.h"
 #include "facefit/util/parallel.h"
+#include "facefit/util/stopwatch.h"
 #include "solvers/closed_form/umeyama.h"
 
 namespace facefit {
@@ -362,7 +362,7 @@ bool SameHypothesis(const AlignTemplate& tmpl, const Sim3& a, const Sim3& b) {
 
 GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& cloud,
                                 const Sim3& centroid_start, const SicpOptions& options) {
-  const auto begin = std::chrono::steady_clock::now();
+  const Stopwatch stopwatch;
   GlobalSearchResult result;
 
   // Stage 1: score many raw hypotheses coarsely on occupancy grids. Starting scales around
@@ -440,7 +440,8 @@ GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& clou
       }
     }
   }
-  const auto stage1_end = std::chrono::steady_clock::now();
+  const double stage1_seconds = stopwatch.Seconds();
+  const Stopwatch stage2_stopwatch;
 
   // Stage 2: the best distinct hypotheses refined by a short robust SICP on the cloud, in rounds
   // of successive halving: all for a few iterations, the best third for more, the best three to
@@ -511,10 +512,8 @@ GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& clou
     if (candidates.size() > round.survivors) candidates.resize(round.survivors);
     begin_iteration = round.end_iteration;
   }
-  VLOG(1) << "global search: stage 1 " << result.hypotheses << " hypotheses in "
-          << std::chrono::duration<double>(stage1_end - begin).count() << " s, stage 2 in "
-          << std::chrono::duration<double>(std::chrono::steady_clock::now() - stage1_end).count()
-          << " s";
+  VLOG(1) << "global search: stage 1 " << result.hypotheses << " hypotheses in " << stage1_seconds
+          << " s, stage 2 in " << stage2_stopwatch.Seconds() << " s";
   result.scan_from_template = centroid_start;
   if (!candidates.empty()) {
     result.scan_from_template = candidates[0].hypothesis.pose;
