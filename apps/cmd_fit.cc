@@ -4,7 +4,6 @@
 
 #include <gflags/gflags.h>
 #include <glog/logging.h>
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -22,6 +21,7 @@
 #include "apps/flags_sicp.h"
 #include "apps/flags_texture.h"
 #include "apps/run_report.h"
+#include "apps/scan_fit.h"
 #include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/io/transform_json.h"
@@ -55,12 +55,6 @@ DEFINE_string(save_stages, "",
 namespace facefit::app {
 namespace {
 
-double PeakMemoryMb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;  // Linux reports kilobytes.
-}
-
 // Colour-map top for the stage pictures: the 95th percentile of the aligned template's
 // distances to the scan, so the first stage starts red and the fit's progress shows as blue.
 double DistanceColorTop(const Eigen::VectorXd& distance) {
@@ -86,24 +80,6 @@ void SaveStages(const std::string& dir, const FitResult& fit) {
   bar.label = "distance to scan (scan units)";
   WritePng((std::filesystem::path(dir) / "colorbar.png").string(),
            ColorBar(Colormap::kTurbo, 0.0, top, bar));
-}
-
-void PrintReport(const FitResult& fit) {
-  std::printf("fit: %s energy, %s, template size %.4g (scan units)\n", fit.energy_name.c_str(),
-              fit.solver.c_str(), fit.template_size);
-  std::printf("  start   rms %.4g, %.1f%% of vertices paired\n", fit.initial_rms,
-              100.0 * fit.initial_accepted_fraction);
-  std::printf(
-      "  stage       ks       kb      kc  iters        rms  accepted      energy  seconds\n");
-  for (const StageReport& s : fit.stages) {
-    std::printf("  %5d %8.3f %8.3f %7.3f %6d %10.4g %8.1f%% %11.4g %8.3f\n", s.stage, s.ks, s.kb,
-                s.kc, s.iterations, s.rms, 100.0 * s.accepted_fraction, s.energy, s.seconds);
-  }
-  std::printf(
-      "  total: %d iterations, %.3f s (setup %.3f, pairs %.3f, solve %.3f); final rms "
-      "%.4g, %.1f%% paired; peak memory %.0f MB\n",
-      fit.iterations, fit.seconds, fit.setup_seconds, fit.pair_seconds, fit.solve_seconds, fit.rms,
-      100.0 * fit.accepted_fraction, PeakMemoryMb());
 }
 
 int RunFit(const std::vector<std::string>& positional) {
@@ -132,7 +108,9 @@ int RunFit(const std::vector<std::string>& positional) {
 
   ShellFitOptions fit_options = ShellFitOptionsFromFlags();
   fit_options.keep_stage_positions = !FLAGS_save_stages.empty() || FLAGS_report;
-  const SicpOptions sicp_options = SicpOptionsFromFlags();
+  ScanFitOptions options;
+  options.sicp = SicpOptionsFromFlags();
+  options.refine = PoseRefineOptionsFromFlags();
 
   const Mesh template_mesh = ReadMesh(FLAGS_template);
   Mesh scan = ReadMesh(FLAGS_scan);
@@ -165,45 +143,17 @@ int RunFit(const std::vector<std::string>& positional) {
               FLAGS_template.c_str(), template_mesh.num_vertices(), FLAGS_scan.c_str(),
               scan.num_vertices());
 
-  nlohmann::json alignment;
-  Sim3 scan_from_template;
-  AlignResult align;  // Only the pose when --transform gives it.
-  if (!FLAGS_transform.empty()) {
-    scan_from_template = ReadSim3Json(FLAGS_transform);
-    align.scan_from_template = scan_from_template;
-    align.initial_scan_from_template = scan_from_template;
-    align.converged = true;  // A given pose is taken as final.
-    alignment["source"] = FLAGS_transform;
-    std::printf("alignment: from %s (scale %.6g)\n", FLAGS_transform.c_str(),
-                scan_from_template.scale);
-  } else {
-    align = Align(template_mesh, scan, sicp_options, landmark_start.get());
-    scan_from_template = align.scan_from_template;
-    alignment = AlignResultToJson(align);
-    alignment["source"] = landmark_start != nullptr ? "sicp from the landmarks' similarity" : "sicp";
-    std::printf("alignment: SICP, %d iterations, rms %.4g, scale %.6g, %.3f s%s\n",
-                align.iterations, align.rms_history.empty() ? 0.0 : align.rms_history.back(),
-                scan_from_template.scale, align.seconds, align.converged ? "" : " (not converged)");
-    if (!align.warning.empty()) std::printf("alignment warning: %s\n", align.warning.c_str());
-  }
-  const PoseRefineOptions refine_options = PoseRefineOptionsFromFlags();
-  const RefinedFitResult run =
-      RefineAndFit(template_mesh, scan, scan_from_template, fit_options, refine_options);
-  if (refine_options.rounds > 0) {
-    const PoseRefineResult& refined = run.refinement;
-    alignment["before_refinement"] = Sim3ToJson(scan_from_template);
-    alignment["refinement_rounds"] = refined.history.size();
-    alignment["refinement_seconds"] = refined.seconds;
-    scan_from_template = refined.scan_from_template;
-    align.scan_from_template = scan_from_template;
-    std::printf("pose refined by %zu probe fits: scale %.6g, %.3f s\n", refined.history.size(),
-                scan_from_template.scale, refined.seconds);
-  }
-  alignment["scan_from_template"] = Sim3ToJson(scan_from_template);
-
-  const FitResult& fit = run.fit;
-  PrintReport(fit);
-  const nlohmann::json verdict = VerdictJson(template_mesh, align, fit, /*print=*/true);
+  std::unique_ptr<Sim3> given_pose;
+  if (!FLAGS_transform.empty()) given_pose = std::make_unique<Sim3>(ReadSim3Json(FLAGS_transform));
+  options.fit = fit_options;
+  options.given_pose = given_pose.get();
+  options.given_pose_source = FLAGS_transform;
+  options.landmark_start = landmark_start.get();
+  const ScanFit result = AlignAndFitScan(template_mesh, scan, options);
+  const AlignResult& align = result.align;
+  const Sim3& scan_from_template = align.scan_from_template;
+  const FitResult& fit = result.run.fit;
+  const nlohmann::json& verdict = result.verdict;
 
   std::unique_ptr<TextureRun> texture;
   if (appearance != nullptr) {
@@ -225,13 +175,8 @@ int RunFit(const std::vector<std::string>& positional) {
     std::printf(", %s/stage_*.ply", FLAGS_save_stages.c_str());
   }
   if (!FLAGS_out_metrics.empty()) {
-    nlohmann::json metrics = FitResultToJson(fit);
-    metrics["template"] = FLAGS_template;
-    metrics["scan"] = FLAGS_scan;
-    metrics["template_vertices"] = template_mesh.num_vertices();
-    metrics["scan_vertices"] = scan.num_vertices();
-    metrics["alignment"] = alignment;
-    metrics["verdict"] = verdict;
+    nlohmann::json metrics =
+        ScanFitMetrics(result, options, FLAGS_template, FLAGS_scan, template_mesh, scan);
     if (texture != nullptr) metrics["texture"] = TextureRunToJson(*texture, FLAGS_texture_dir);
     if (!fit_options.landmark_vertices.empty()) {
       metrics["landmarks"] = {{"scan", FLAGS_scan_landmarks},
@@ -239,11 +184,6 @@ int RunFit(const std::vector<std::string>& positional) {
                               {"count", fit_options.landmark_vertices.size()},
                               {"weight", fit_options.landmark_weight}};
     }
-    metrics["normalization"] = ShellNormalizationName(fit_options.operators.normalization);
-    metrics["factorizations"] = fit.shell_system->num_factorizations();
-    metrics["factor_updates"] = fit.shell_system->num_updates();
-    metrics["peak_memory_mb"] = PeakMemoryMb();
-    metrics["units"] = "lengths in scan units, energies in scan units squared, times in seconds";
     WriteFileAtomically(FLAGS_out_metrics, metrics.dump(2) + "\n");
     std::printf(", %s", FLAGS_out_metrics.c_str());
   }

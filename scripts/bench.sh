@@ -21,7 +21,9 @@
 #                 dropout, a background wall close behind the head, extra noise, range-scanner
 #                 spikes), mean vertex error against ground truth; configs/robust.flags holds the
 #                 choice.
-# 7-9 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
+#   7. batch      `facefit bench-batch`: `facefit batch` against a loop of `facefit fit` on six
+#                 100k-point scans, 1 and 2 at a time; throughput, overhead, memory per job.
+# 8-10 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
 # library only) for the tables and the power-law fits.
 #
 # Usage: scripts/bench.sh BUILD_DIR [REPORT.md]   (run from the checkout; default
@@ -126,6 +128,10 @@ else
   echo "expression transfer: skipped with the rest of the real data" > "$work/transfer.out"
   echo "real data: skipped, $data_dir (meshmonk/, ict-face/) is absent" > "$work/real.out"
 fi
+
+# --- 7. batch runs: facefit batch against a loop of facefit fit, same scans, same processes ----
+run batch bench-batch --bench_batch_scans=6 --bench_batch_points=100000 --bench_batch_jobs=1,2 \
+  --bench_batch_rounds=2
 fi
 
 # --- texture (section 5; its synthetic part needs no shared data) ------------------------------
@@ -414,6 +420,13 @@ if ranked:
               spike_mean(none, 1)))
         emit()
 
+if sections_all:
+    emit("## 7. Batch runs (`facefit batch`)")
+    emit()
+    for line in text("batch.out").splitlines():
+        emit(line)
+    emit()
+
 commands = text("commands.txt").splitlines()
 if sections_all:
     emit("## Commands")
@@ -427,6 +440,7 @@ else:
     with open(report) as f:
         old = f.read().split("\n")
     begin = next(i for i, l in enumerate(old) if l.startswith("## 6. "))
+    after = next(i for i in range(begin + 1, len(old)) if old[i].startswith("## "))
     end = next(i for i, l in enumerate(old) if l == "## Commands")
     fence = [i for i, l in enumerate(old) if l == "```" and i > end]
     kept = [l for l in old[fence[0] + 1:fence[1]] if "robust_" not in l]
@@ -437,7 +451,7 @@ else:
     header = [l for l in old[:begin] if not l.startswith("- section 6 regenerated alone")]
     last_item = max(i for i, l in enumerate(header) if l.startswith("- "))
     header.insert(last_item + 1, note)
-    out = (header + out + ["## Commands", "", "```"] + merged + ["```"] +
+    out = (header + out + old[after:end] + ["## Commands", "", "```"] + merged + ["```"] +
            old[fence[1] + 1:])
     while out and out[-1] == "":
         out.pop()

@@ -4,7 +4,8 @@ set -euo pipefail
 
 packages=(cmake make g++ pkg-config libceres-dev libeigen3-dev libgoogle-glog-dev libgflags-dev
           libnanoflann-dev libtinyobjloader-dev libgtest-dev libsuitesparse-dev libstb-dev
-          nlohmann-json3-dev zlib1g-dev libtinygltf-dev)
+          nlohmann-json3-dev zlib1g-dev libtinygltf-dev
+          slurm-wlm munge)  # Slurm: the batch test starts a localhost cluster (facefit never links it).
 if [[ "${FACEFIT_WITH_CLANG:-0}" == 1 ]]; then
   packages+=(clang libclang-rt-14-dev)
 fi

@@ -28,16 +28,8 @@ namespace {
 namespace fs = std::filesystem;
 using testing::FacefitBinary;
 
-struct Outcome {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr.
-};
-
-Outcome RunFacefit(const std::string& arguments) {
-  Outcome outcome;
-  outcome.exit_code = testing::RunCommand(FacefitBinary() + " " + arguments, &outcome.output);
-  return outcome;
-}
+using testing::Outcome;
+using testing::RunFacefit;
 
 // Exit 2 with one message that names `subject` (a flag, a file, a field), and no trace of an
 // abort, an uncaught exception or a sanitizer report.

@@ -19,16 +19,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr.
-};
-
-Outcome RunFacefit(const std::string& arguments) {
-  Outcome outcome;
-  outcome.exit_code = testing::RunCommand(testing::FacefitBinary() + " " + arguments, &outcome.output);
-  return outcome;
-}
+using testing::Outcome;
+using testing::RunFacefit;
 
 // Small and fast: a 2000-vertex face on a 120 x 160 scanner with the default field of view.
 const char* kSmall = "--resolution=2000 --scanner_rows=120 --scanner_cols=160 --scanner_pixel_mm=2.8";

@@ -9,7 +9,7 @@ namespace fs = std::filesystem;
 
 GltfValidation ValidateGltf(const std::string& path) {
   GltfValidation result;
-  const fs::path source = FACEFIT_SOURCE_DIR;
+  const fs::path source = SourceDir();
   if (RunCommand("node --version > /dev/null 2>&1") != 0) {
     result.why_not = "no `node` on PATH (scripts/install_deps.sh installs Debian's nodejs)";
     return result;

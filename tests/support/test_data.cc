@@ -97,6 +97,14 @@ int RunCommand(const std::string& command, std::string* output) {
 
 std::string FacefitBinary() { return FACEFIT_BINARY; }
 
+Outcome RunFacefit(const std::string& arguments) {
+  Outcome outcome;
+  outcome.exit_code = RunCommand(FacefitBinary() + " " + arguments, &outcome.output);
+  return outcome;
+}
+
+std::string SourceDir() { return FACEFIT_SOURCE_DIR; }
+
 std::string ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream bytes;

@@ -26,6 +26,17 @@ int RunCommand(const std::string& command, std::string* output = nullptr);
 // Path of the built facefit executable.
 std::string FacefitBinary();
 
+// What a run of the facefit executable gave.
+struct Outcome {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr.
+};
+// Runs `facefit <arguments>` through the shell.
+Outcome RunFacefit(const std::string& arguments);
+
+// The checkout the tests were built from (for its scripts/ and tests/tools/).
+std::string SourceDir();
+
 // The whole file's bytes; empty when it cannot be read.
 std::string ReadFile(const std::string& path);
 

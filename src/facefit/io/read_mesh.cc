@@ -13,6 +13,18 @@
 
 namespace facefit {
 
+const std::vector<std::string>& MeshExtensions() {
+  static const std::vector<std::string> extensions = {".obj", ".ply", ".abs", ".abs.gz", ".wrl"};
+  return extensions;
+}
+
+std::string MeshExtensionOf(const std::string& path) {
+  for (const std::string& extension : MeshExtensions()) {
+    if (EndsWithNoCase(path, extension)) return extension;
+  }
+  return "";
+}
+
 std::string MeshFormatOf(const std::string& path) {
   if (EndsWithNoCase(path, ".obj")) return "obj";
   if (EndsWithNoCase(path, ".ply")) return "ply";

@@ -4,10 +4,16 @@
 // the line or byte offset where known, and what was expected.
 
 #include <string>
+#include <vector>
 
 #include "facefit/mesh/mesh.h"
 
 namespace facefit {
+
+// The extensions ReadMesh takes: ".obj", ".ply", ".abs", ".abs.gz", ".wrl" (any case in paths).
+const std::vector<std::string>& MeshExtensions();
+// The entry of MeshExtensions() that `path` ends with (ignoring case), empty when none.
+std::string MeshExtensionOf(const std::string& path);
 
 // "obj", "ply", "abs", "wrl"; throws InputError for an unknown extension.
 std::string MeshFormatOf(const std::string& path);

@@ -22,6 +22,20 @@ void PlotOptions::Check() const {
   }
 }
 
+std::string HtmlEscape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
 namespace {
 
 Rgb PaletteColor(int index) {
@@ -179,20 +193,6 @@ Layout MakeLayout(const std::vector<PlotSeries>& series, const PlotOptions& opti
   return layout;
 }
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 std::string SvgColor(const Rgb& c) {
   char buffer[16];
   std::snprintf(buffer, sizeof(buffer), "#%02x%02x%02x", static_cast<int>(std::lround(c[0] * 255)),
@@ -216,13 +216,13 @@ std::string PlotSvg(const std::vector<PlotSeries>& series, const PlotOptions& op
     const double y = l.Y(tick.position);
     svg << "<line x1=\"" << l.left << "\" y1=\"" << y << "\" x2=\"" << l.right << "\" y2=\"" << y
         << "\" stroke=\"#e0e0e0\"/>\n<text x=\"" << l.left - 3 * s << "\" y=\"" << y + 0.35 * font
-        << "\" text-anchor=\"end\">" << Escape(tick.label) << "</text>\n";
+        << "\" text-anchor=\"end\">" << HtmlEscape(tick.label) << "</text>\n";
   }
   for (const Tick& tick : l.x_ticks) {
     const double x = l.X(tick.position);
     svg << "<line x1=\"" << x << "\" y1=\"" << l.bottom << "\" x2=\"" << x << "\" y2=\""
         << l.bottom + 2 * s << "\" stroke=\"black\"/>\n<text x=\"" << x << "\" y=\""
-        << l.bottom + 3 * s + font << "\" text-anchor=\"middle\">" << Escape(tick.label)
+        << l.bottom + 3 * s + font << "\" text-anchor=\"middle\">" << HtmlEscape(tick.label)
         << "</text>\n";
   }
   svg << "<rect x=\"" << l.left << "\" y=\"" << l.top << "\" width=\"" << l.right - l.left
@@ -248,21 +248,21 @@ std::string PlotSvg(const std::vector<PlotSeries>& series, const PlotOptions& op
     svg << "<line x1=\"" << x << "\" y1=\"" << y << "\" x2=\"" << x + 10 * s << "\" y2=\"" << y
         << "\" stroke=\"" << SvgColor(l.colors[i]) << "\" stroke-width=\"" << s
         << "\"/>\n<text x=\"" << x + 13 * s << "\" y=\"" << y + 0.35 * font << "\">"
-        << Escape(l.legend[i]) << "</text>\n";
+        << HtmlEscape(l.legend[i]) << "</text>\n";
   }
   if (!options.title.empty()) {
     svg << "<text x=\"" << options.width / 2 << "\" y=\"" << 6 * s + font
-        << "\" text-anchor=\"middle\" font-weight=\"bold\">" << Escape(options.title) << "</text>\n";
+        << "\" text-anchor=\"middle\" font-weight=\"bold\">" << HtmlEscape(options.title) << "</text>\n";
   }
   if (!options.x_label.empty()) {
     svg << "<text x=\"" << 0.5 * (l.left + l.right) << "\" y=\"" << options.height - 4 * s
-        << "\" text-anchor=\"middle\">" << Escape(options.x_label) << "</text>\n";
+        << "\" text-anchor=\"middle\">" << HtmlEscape(options.x_label) << "</text>\n";
   }
   if (!options.y_label.empty()) {
     const double cy = 0.5 * (l.top + l.bottom);
     svg << "<text x=\"" << 6 * s + font << "\" y=\"" << cy << "\" text-anchor=\"middle\" "
         << "transform=\"rotate(-90 " << 6 * s + font << " " << cy << ")\">"
-        << Escape(options.y_label) << "</text>\n";
+        << HtmlEscape(options.y_label) << "</text>\n";
   }
   svg << "</svg>\n";
   return svg.str();

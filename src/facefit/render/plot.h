@@ -10,6 +10,9 @@
 
 namespace facefit {
 
+// `text` with &, <, > and " escaped for HTML and SVG text and attribute values.
+std::string HtmlEscape(const std::string& text);
+
 struct PlotSeries {
   // Legend entry; empty keeps the series out of the legend. Default empty.
   std::string label;

@@ -10,6 +10,7 @@
 
 #include "facefit/mesh/normals.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/parallel.h"
 
 namespace facefit {
 
@@ -487,8 +488,7 @@ Image Render(const std::vector<SceneMesh>& scene, const Camera& camera,
       }
     }
   };
-  const int threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1,
-                                 std::min(options.max_threads, num_bands));
+  const int threads = std::clamp(MaxThreads(), 1, std::min(options.max_threads, num_bands));
   std::vector<std::thread> workers;
   for (int t = 1; t < threads; ++t) workers.emplace_back(render_bands, t, threads);
   render_bands(0, threads);

@@ -143,12 +143,11 @@ nlohmann::json RunSummaryToJson(const RunSummary& summary) {
 
 namespace {
 
-const char* const kMeshExtensions[] = {".obj", ".ply", ".wrl", ".abs", ".abs.gz"};
 const char* const kKnownSections[] = {"Summary", "Inputs", "Alignment", "Fit", "Accuracy",
                                       "Texture", "Expressions", "Tracking"};
 
 std::string FindMeshFile(const fs::path& dir, const std::string& stem) {
-  for (const char* extension : kMeshExtensions) {
+  for (const std::string& extension : MeshExtensions()) {
     const fs::path path = dir / (stem + extension);
     if (fs::is_regular_file(path)) return path.string();
   }
@@ -157,11 +156,8 @@ std::string FindMeshFile(const fs::path& dir, const std::string& stem) {
 
 bool IsMeshFile(const fs::path& path) {
   const std::string name = path.filename().string();
-  for (const char* extension : kMeshExtensions) {
-    const std::string e = extension;
-    if (name.size() > e.size() && name.compare(name.size() - e.size(), e.size(), e) == 0) return true;
-  }
-  return false;
+  const std::string extension = MeshExtensionOf(name);
+  return !extension.empty() && name.size() > extension.size();
 }
 
 // "--name=value" lines of a flags file; other non-empty lines keep an empty value.
@@ -191,19 +187,6 @@ std::optional<Sim3> TransformOf(const nlohmann::json& json, const std::string& w
   return std::nullopt;
 }
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 std::string Number(double value, int digits = 4) {
   if (!std::isfinite(value)) return std::isnan(value) ? "nan" : (value > 0 ? "inf" : "-inf");
@@ -256,7 +239,7 @@ std::string KeyValueTable(const std::vector<std::pair<std::string, std::string>>
   std::ostringstream html;
   html << "<table>\n";
   for (const auto& [key, value] : rows) {
-    html << "<tr><th>" << Escape(key) << "</th><td>" << Escape(value) << "</td></tr>\n";
+    html << "<tr><th>" << HtmlEscape(key) << "</th><td>" << HtmlEscape(value) << "</td></tr>\n";
   }
   html << "</table>\n";
   return html.str();
@@ -273,13 +256,13 @@ std::string ArrayTable(const nlohmann::json& array, const std::string& index_nam
     }
   }
   std::ostringstream html;
-  html << "<table>\n<tr><th>" << Escape(index_name) << "</th>";
-  for (const std::string& c : columns) html << "<th>" << Escape(c) << "</th>";
+  html << "<table>\n<tr><th>" << HtmlEscape(index_name) << "</th>";
+  for (const std::string& c : columns) html << "<th>" << HtmlEscape(c) << "</th>";
   html << "</tr>\n";
   for (size_t i = 0; i < array.size(); ++i) {
     html << "<tr><td>" << i << "</td>";
     for (const std::string& c : columns) {
-      html << "<td>" << (array[i].is_object() && array[i].contains(c) ? Escape(ScalarText(array[i][c])) : "") << "</td>";
+      html << "<td>" << (array[i].is_object() && array[i].contains(c) ? HtmlEscape(ScalarText(array[i][c])) : "") << "</td>";
     }
     html << "</tr>\n";
   }
@@ -606,11 +589,11 @@ void ReportBuilder::AddFit() {
         fit_["verdict"].contains("status") && fit_["verdict"]["status"].is_string()) {
       // The verdict first: it says whether the rest of the page needs a closer look.
       const nlohmann::json& verdict = fit_["verdict"];
-      std::string html = "<h3>Verdict: " + Escape(verdict["status"].get<std::string>()) + "</h3>\n";
+      std::string html = "<h3>Verdict: " + HtmlEscape(verdict["status"].get<std::string>()) + "</h3>\n";
       if (verdict.contains("reasons") && verdict["reasons"].is_array() && !verdict["reasons"].empty()) {
         html += "<ul>\n";
         for (const nlohmann::json& reason : verdict["reasons"]) {
-          if (reason.is_string()) html += "<li>" + Escape(reason.get<std::string>()) + "</li>\n";
+          if (reason.is_string()) html += "<li>" + HtmlEscape(reason.get<std::string>()) + "</li>\n";
         }
         html += "</ul>\n";
       }
@@ -934,7 +917,7 @@ std::string ReportBuilder::Html() const {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   char when[64];
   std::strftime(when, sizeof(when), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-  html << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << Escape(options_.title)
+  html << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << HtmlEscape(options_.title)
        << "</title>\n<style>\n"
        << "body{font-family:sans-serif;margin:1.5em;color:#222;max-width:1600px}\n"
        << "h1{margin-bottom:0.2em}h2{border-bottom:1px solid #ccc;padding-bottom:0.2em;margin-top:1.6em}\n"
@@ -942,7 +925,7 @@ std::string ReportBuilder::Html() const {
        << "th{background:#f4f4f4}figure{margin:0.8em 0 1.4em 0}figcaption{color:#444;max-width:70em}\n"
        << ".row{display:flex;flex-wrap:wrap;gap:6px;align-items:center}.row img{max-width:100%;border:1px solid #eee}\n"
        << "nav a{margin-right:1em}code{background:#f4f4f4;padding:0 3px}\n</style>\n</head>\n<body>\n";
-  html << "<h1>" << Escape(options_.title) << "</h1>\n<p>Run directory <code>" << Escape(run_dir_.string())
+  html << "<h1>" << HtmlEscape(options_.title) << "</h1>\n<p>Run directory <code>" << HtmlEscape(run_dir_.string())
        << "</code>, report written " << when << ".</p>\n<nav>";
   std::vector<const Section*> ordered;
   for (const char* known : kKnownSections) {
@@ -958,27 +941,27 @@ std::string ReportBuilder::Html() const {
   int anchor = 0;
   for (const Section* section : ordered) {
     if (section->figures.empty() && section->tables.empty()) continue;
-    html << "<a href=\"#s" << anchor++ << "\">" << Escape(section->name) << "</a>";
+    html << "<a href=\"#s" << anchor++ << "\">" << HtmlEscape(section->name) << "</a>";
   }
   if (!flags_.empty()) html << "<a href=\"#flags\">Flags</a>";
   html << "<a href=\"#files\">Files</a></nav>\n";
   anchor = 0;
   for (const Section* section : ordered) {
     if (section->figures.empty() && section->tables.empty()) continue;
-    html << "<h2 id=\"s" << anchor++ << "\">" << Escape(section->name) << "</h2>\n";
+    html << "<h2 id=\"s" << anchor++ << "\">" << HtmlEscape(section->name) << "</h2>\n";
     for (const std::string& table : section->tables) html << table;
     for (const Figure& figure : section->figures) {
-      html << "<figure>\n<h3>" << Escape(figure.title) << "</h3>\n<div class=\"row\">\n";
+      html << "<figure>\n<h3>" << HtmlEscape(figure.title) << "</h3>\n<div class=\"row\">\n";
       for (const std::string& image : figure.images) {
         const std::string link = fs::path(image).lexically_relative("report").generic_string();
         if (fs::path(image).extension() == ".svg") {
-          html << "<a href=\"" << Escape(link) << "\">SVG</a>\n";
+          html << "<a href=\"" << HtmlEscape(link) << "\">SVG</a>\n";
         } else {
-          html << "<a href=\"" << Escape(link) << "\"><img src=\"" << Escape(link) << "\" alt=\""
-               << Escape(figure.title) << "\"></a>\n";
+          html << "<a href=\"" << HtmlEscape(link) << "\"><img src=\"" << HtmlEscape(link) << "\" alt=\""
+               << HtmlEscape(figure.title) << "\"></a>\n";
         }
       }
-      html << "</div>\n<figcaption>" << Escape(figure.caption) << "</figcaption>\n</figure>\n";
+      html << "</div>\n<figcaption>" << HtmlEscape(figure.caption) << "</figcaption>\n</figure>\n";
     }
   }
   if (!flags_.empty()) {
@@ -992,9 +975,9 @@ std::string ReportBuilder::Html() const {
     const bool inside = !relative.empty() && *relative.begin() != "..";
     if (inside) {
       const std::string link = (fs::path("..") / relative).generic_string();
-      html << "<li><a href=\"" << Escape(link) << "\">" << Escape(relative.generic_string()) << "</a></li>\n";
+      html << "<li><a href=\"" << HtmlEscape(link) << "\">" << HtmlEscape(relative.generic_string()) << "</a></li>\n";
     } else {
-      html << "<li><code>" << Escape(file) << "</code> (outside the run directory)</li>\n";
+      html << "<li><code>" << HtmlEscape(file) << "</code> (outside the run directory)</li>\n";
     }
   }
   html << "<li><a href=\"metrics.json\">report/metrics.json</a> (the numbers above)</li>\n</ul>\n</body>\n</html>\n";

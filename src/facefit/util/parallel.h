@@ -3,18 +3,39 @@
 // reference machine has 2; no thread pool, as every parallel part is a few milliseconds long).
 
 #include <algorithm>
+#include <atomic>
 #include <thread>
 #include <vector>
 
 namespace facefit {
 
-// Runs `work(begin, end)` over [0, count) split into one contiguous chunk per core, using no more
-// threads than leave `min_items_per_thread` items to each (below that, starting a thread costs
-// more than it saves). The calling thread takes the first chunk. `work` must not throw.
+namespace internal {
+inline std::atomic<int>& MaxThreadsSetting() {
+  static std::atomic<int> setting{0};
+  return setting;
+}
+}  // namespace internal
+
+// The most threads facefit's parallel parts use in this process: the machine's cores, unless
+// SetMaxThreads lowered it (a batch of J jobs on C cores gives each of its processes C / J, so
+// they do not compete for the same cores).
+inline int MaxThreads() {
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  const int setting = internal::MaxThreadsSetting().load();
+  return setting > 0 ? std::min(setting, cores) : cores;
+}
+// `threads` >= 1 caps MaxThreads(); 0 restores the machine's cores.
+inline void SetMaxThreads(int threads) {
+  internal::MaxThreadsSetting().store(std::max(0, threads));
+}
+
+// Runs `work(begin, end)` over [0, count) split into one contiguous chunk per thread (at most
+// MaxThreads()), using no more threads than leave `min_items_per_thread` items to each (below that,
+// starting a thread costs more than it saves). The calling thread takes the first chunk. `work`
+// must not throw.
 template <typename Work>
 void ParallelChunks(int count, int min_items_per_thread, const Work& work) {
-  const int cores = std::max(1u, std::thread::hardware_concurrency());
-  const int threads = std::clamp(count / std::max(1, min_items_per_thread), 1, cores);
+  const int threads = std::clamp(count / std::max(1, min_items_per_thread), 1, MaxThreads());
   if (threads == 1) {
     work(0, count);
     return;

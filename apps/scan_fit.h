@@ -1,0 +1,48 @@
+#pragma once
+// One scan's alignment and fit as `facefit fit` runs it, shared by `fit` and `batch`: SICP (or a
+// given pose), the pose refinement, the shell fit, its verdict, and the metrics JSON.
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "facefit/geometry/sim3.h"
+#include "facefit/mesh/mesh.h"
+#include "facefit/pipeline/align.h"
+#include "facefit/pipeline/fit.h"
+#include "facefit/pipeline/pose_refine.h"
+
+namespace facefit::app {
+
+struct ScanFitOptions {
+  ShellFitOptions fit;
+  SicpOptions sicp;
+  PoseRefineOptions refine;
+  // The pose to fit from instead of aligning (--transform), and where it came from (a file
+  // name for the metrics). Default none.
+  const Sim3* given_pose = nullptr;
+  std::string given_pose_source;
+  // The similarity SICP starts from instead of its search (the landmarks'). Default none.
+  const Sim3* landmark_start = nullptr;
+};
+
+struct ScanFit {
+  // The alignment; after refinement its scan_from_template is the pose the fit started from.
+  AlignResult align;
+  RefinedFitResult run;
+  nlohmann::json alignment;  // The metrics' "alignment" object.
+  nlohmann::json verdict;    // VerdictJson of the fit.
+};
+
+// Aligns (unless options.given_pose), refines the pose and fits, printing what `facefit fit`
+// prints: the alignment line, the stage table, the verdict.
+ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan, const ScanFitOptions& options);
+
+// The metrics JSON of `fit --out_metrics` (texture and landmark entries are the caller's).
+nlohmann::json ScanFitMetrics(const ScanFit& result, const ScanFitOptions& options,
+                              const std::string& template_path, const std::string& scan_path,
+                              const Mesh& template_mesh, const Mesh& scan);
+
+// This process's peak resident memory so far, MB.
+double PeakMemoryMb();
+
+}  // namespace facefit::app
