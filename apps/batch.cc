@@ -12,6 +12,7 @@
 #include "facefit/render/plot.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/natural_order.h"
 
 namespace facefit::app {
 namespace {
@@ -36,7 +37,7 @@ bool HasWildcard(const std::string& component) {
 
 void SortAndCheckIds(std::vector<BatchScan>* scans, const std::string& where) {
   std::sort(scans->begin(), scans->end(),
-            [](const BatchScan& a, const BatchScan& b) { return a.id < b.id; });
+            [](const BatchScan& a, const BatchScan& b) { return NaturalLess(a.id, b.id); });
   for (size_t i = 1; i < scans->size(); ++i) {
     if ((*scans)[i].id == (*scans)[i - 1].id) {
       ThrowExpected(where, "one scan per id",
@@ -100,6 +101,20 @@ std::string Explanation(const BatchRecord& record) {
 
 }  // namespace
 
+std::vector<std::string> GlobFiles(const std::string& pattern) {
+  glob_t matches{};
+  std::vector<std::string> files;
+  if (glob(pattern.c_str(), GLOB_MARK, nullptr, &matches) == 0) {
+    for (size_t i = 0; i < matches.gl_pathc; ++i) {
+      const std::string path = matches.gl_pathv[i];
+      if (path.back() != '/') files.push_back(path);  // GLOB_MARK ends folders with '/'.
+    }
+  }
+  globfree(&matches);
+  std::sort(files.begin(), files.end(), NaturalLess);
+  return files;
+}
+
 std::vector<BatchScan> ScansFromGlob(const std::string& pattern, int* ignored) {
   *ignored = 0;
   fs::path root;
@@ -107,30 +122,24 @@ std::vector<BatchScan> ScansFromGlob(const std::string& pattern, int* ignored) {
     if (HasWildcard(component.string())) break;
     root /= component;
   }
-  glob_t matches{};
-  const int code = glob(pattern.c_str(), GLOB_MARK, nullptr, &matches);
   std::vector<BatchScan> scans;
-  if (code == 0) {
-    for (size_t i = 0; i < matches.gl_pathc; ++i) {
-      const std::string path = matches.gl_pathv[i];
-      const std::string extension = MeshExtensionOf(path);
-      if (path.back() == '/' || extension.empty()) {  // GLOB_MARK ends folders with '/'.
-        ++*ignored;
-        continue;
-      }
-      const fs::path relative =
-          root.empty() ? fs::path(path) : fs::path(path).lexically_relative(root);
-      std::string id;
-      for (const fs::path& component : relative) {
-        std::string name = component.string();
-        if (name == "." || name == "/") continue;
-        id += (id.empty() ? "" : "-") + SafeName(name);
-      }
-      id.resize(id.size() - extension.size());
-      scans.push_back({id.empty() ? "_" : id, path});
+  for (const std::string& path : GlobFiles(pattern)) {
+    const std::string extension = MeshExtensionOf(path);
+    if (extension.empty()) {
+      ++*ignored;
+      continue;
     }
+    const fs::path relative =
+        root.empty() ? fs::path(path) : fs::path(path).lexically_relative(root);
+    std::string id;
+    for (const fs::path& component : relative) {
+      std::string name = component.string();
+      if (name == "." || name == "/") continue;
+      id += (id.empty() ? "" : "-") + SafeName(name);
+    }
+    id.resize(id.size() - extension.size());
+    scans.push_back({id.empty() ? "_" : id, path});
   }
-  globfree(&matches);
   SortAndCheckIds(&scans, "--inputs='" + pattern + "'");
   return scans;
 }
@@ -270,15 +279,17 @@ std::optional<BatchRecord> ReadBatchRecord(const std::string& dir) {
 void RemoveStrayTemporaries(const std::string& dir) {
   std::error_code error;
   for (const fs::directory_entry& entry : fs::directory_iterator(dir, error)) {
-    if (entry.path().filename().string().find(".tmp-") != std::string::npos) {
-      fs::remove_all(entry.path(), error);
+    // Only files: a scan's folder may itself be named "x.tmp-1".
+    if (entry.is_regular_file() &&
+        entry.path().filename().string().find(".tmp-") != std::string::npos) {
+      fs::remove(entry.path(), error);
     }
   }
 }
 
 void WriteBatchSummary(const std::string& out_dir, std::vector<BatchRecord> records) {
   std::sort(records.begin(), records.end(),
-            [](const BatchRecord& a, const BatchRecord& b) { return a.id < b.id; });
+            [](const BatchRecord& a, const BatchRecord& b) { return NaturalLess(a.id, b.id); });
   std::ostringstream csv;
   csv << "id,input,status,reasons,rms,accepted_fraction,scale,seconds,peak_mb\n";
   for (const BatchRecord& r : records) {
@@ -337,7 +348,7 @@ std::vector<BatchRecord> ReadAllBatchRecords(const std::string& out_dir) {
     }
   }
   std::sort(records.begin(), records.end(),
-            [](const BatchRecord& a, const BatchRecord& b) { return a.id < b.id; });
+            [](const BatchRecord& a, const BatchRecord& b) { return NaturalLess(a.id, b.id); });
   return records;
 }
 

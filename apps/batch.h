@@ -16,10 +16,14 @@ struct BatchScan {
   std::string input;  // The mesh file.
 };
 
+// The paths matching `pattern` (shell wildcards * ? [...] in any folder), folders left out, in
+// natural order (util/natural_order.h); none when nothing matches.
+std::vector<std::string> GlobFiles(const std::string& pattern);
+
 // Every file matching `pattern` (shell wildcards * ? [...] in any folder of the path) that has a
-// mesh extension facefit reads, sorted by id; *ignored counts the other matches. An id is the
-// match's path relative to the pattern's root (the folders before the first wildcard), without
-// its mesh extension, each folder and the name made safe (other characters become '_') and
+// mesh extension facefit reads, in natural order of ids; *ignored counts the other matches. An id
+// is the match's path relative to the pattern's root (the folders before the first wildcard),
+// without its mesh extension, each folder and the name made safe (other characters become '_') and
 // joined by '-'. Throws InputError when two matches get the same id.
 std::vector<BatchScan> ScansFromGlob(const std::string& pattern, int* ignored);
 
@@ -65,7 +69,7 @@ nlohmann::json BatchRecordToJson(const BatchRecord& record);
 // The record in `dir`, none when it is absent or unreadable (a scan to redo).
 std::optional<BatchRecord> ReadBatchRecord(const std::string& dir);
 
-// Deletes the temporary files an interrupted atomic write left in `dir` ("*.tmp-*").
+// Deletes the temporary files an interrupted atomic write left in `dir` (files "*.tmp-*").
 void RemoveStrayTemporaries(const std::string& dir);
 
 // Writes D/summary.csv (one row per record: id, input, status, reasons or error, rms,

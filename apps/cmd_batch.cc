@@ -271,13 +271,6 @@ bool IsDone(const BatchContext& context, const BatchScan& scan, const BatchRecor
   }
 }
 
-std::string Clock(double seconds) {
-  const long long s = std::llround(std::max(0.0, seconds));
-  char text[32];
-  std::snprintf(text, sizeof(text), "%lld:%02lld:%02lld", s / 3600, s / 60 % 60, s % 60);
-  return text;
-}
-
 int ExitCode(const std::vector<BatchRecord>& records) {
   const bool all_ok = std::all_of(records.begin(), records.end(),
                                   [](const BatchRecord& r) { return r.status == "ok"; });
@@ -436,7 +429,7 @@ int RunBatch(const std::vector<std::string>& positional) {
     std::printf("[%zu/%zu] %s %s%s (%.1f s); %.2f scans/min, ETA %s\n", finished, queue.size(),
                 scan.id.c_str(), record->status.c_str(), why.c_str(), record->seconds,
                 60.0 * finished / elapsed,
-                Clock(elapsed / finished * (queue.size() - finished)).c_str());
+                FormatClock(elapsed / finished * (queue.size() - finished)).c_str());
     std::fflush(stdout);
   }
 

@@ -5,7 +5,6 @@
 // thumbnail, done-record), the peak memory per job, and a rerun with every scan done.
 
 #include <gflags/gflags.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,6 +18,7 @@
 #include "apps/batch.h"
 #include "apps/command.h"
 #include "apps/flags_common.h"
+#include "apps/run_self.h"
 #include "facefit/io/file_bytes.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/util/atomic_file.h"
@@ -42,44 +42,6 @@ namespace facefit::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Self() { return fs::read_symlink("/proc/self/exe").string(); }
-
-// Runs each argument list as `facefit ...`, `jobs` at a time, output into `log`; throws when one
-// fails. Returns the wall seconds.
-double RunAll(const std::vector<std::vector<std::string>>& runs, int jobs, const std::string& log) {
-  const Stopwatch clock;
-  size_t next = 0;
-  int running = 0;
-  std::fflush(stdout);
-  while (next < runs.size() || running > 0) {
-    while (running < jobs && next < runs.size()) {
-      const std::vector<std::string>& arguments = runs[next++];
-      const pid_t pid = fork();
-      if (pid < 0) throw std::runtime_error("bench-batch: fork failed");
-      if (pid == 0) {
-        std::FILE* out = std::freopen(log.c_str(), "a", stdout);
-        if (out != nullptr) dup2(fileno(stdout), STDERR_FILENO);
-        std::vector<char*> argv;
-        const std::string self = Self();
-        argv.push_back(const_cast<char*>(self.c_str()));
-        for (const std::string& a : arguments) argv.push_back(const_cast<char*>(a.c_str()));
-        argv.push_back(nullptr);
-        execv(self.c_str(), argv.data());
-        _exit(127);
-      }
-      ++running;
-    }
-    int status = 0;
-    if (wait(&status) < 0) throw std::runtime_error("bench-batch: wait failed");
-    --running;
-    // Exit 3 is batch's "some scans suspect"; the timing stands.
-    if (!WIFEXITED(status) || (WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != 3)) {
-      throw std::runtime_error("bench-batch: a facefit run failed; see " + log);
-    }
-  }
-  return clock.Seconds();
-}
 
 double Median(std::vector<double> values) {
   std::sort(values.begin(), values.end());
@@ -128,7 +90,7 @@ int RunBenchBatch(const std::vector<std::string>& positional) {
                      "--scanner_pixel_mm=" + std::to_string(0.7 / f), "--out_dir=" + dir});
     scans.push_back(dir + "/scan.ply");
   }
-  RunAll(synth, 2, log);
+  RunSelf(synth, 2, log);
   int points = 0;
   for (const std::string& scan : scans) points += ReadMesh(scan).num_vertices();
   std::printf(
@@ -164,9 +126,9 @@ int RunBenchBatch(const std::vector<std::string>& positional) {
            "--jobs=" + std::to_string(jobs)}};
       const bool batch_first = round % 2 == 0;
       double bare_seconds = 0.0, batch_seconds = 0.0;
-      if (batch_first) batch_seconds = RunAll(batch, 1, log);
-      bare_seconds = RunAll(bare, jobs, log);
-      if (!batch_first) batch_seconds = RunAll(batch, 1, log);
+      if (batch_first) batch_seconds = RunSelf(batch, 1, log);
+      bare_seconds = RunSelf(bare, jobs, log);
+      if (!batch_first) batch_seconds = RunSelf(batch, 1, log);
       ratios[jobs].push_back(batch_seconds / bare_seconds);
       throughput[jobs].push_back(3600.0 * scans.size() / batch_seconds);
       std::printf("| %d | %d | %s | %.2f | %.2f | %.3f | %.0f |\n", jobs, round + 1,
@@ -204,7 +166,7 @@ int RunBenchBatch(const std::vector<std::string>& positional) {
       "peak memory per job %.0f MB\n",
       seconds / records.size(), fit_seconds / records.size(),
       100.0 * (seconds - fit_seconds) / fit_seconds, peak);
-  const double rerun = RunAll(
+  const double rerun = RunSelf(
       {{"batch", "--template=" + template_path, "--inputs=" + inputs, "--out_dir=" + last_out}}, 1,
       log);
   std::printf(

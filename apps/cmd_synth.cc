@@ -24,11 +24,13 @@
 DEFINE_int32(resolution, 8000,
              "Approximate vertex count of the synthetic face template, in [500, 200000] (about 1.9 mm "
              "spacing at 8000; 1000 and 40000 are handy for benchmarks).");
-DEFINE_string(expression, "",
-              "Expression weights: NAME:W,... for synth-scan (W in [0, 1]); NAME:W0:W1,... for "
-              "synth-sequence (ramp from W0 at the first frame to W1 at the last). Names are: "
-              "jaw_open|smile_left|smile_right|brow_raise|frown|blink|blink_left|blink_right|pucker|"
-              "cheek_puff (left = the subject's left, +x). Empty = neutral.");
+DEFINE_string(
+    expression, "",
+    "Expression weights: NAME:W,... for synth-scan (W in [0, 1]); NAME:W0:W1:...,... for "
+    "synth-sequence (weights at evenly spaced keys from the first frame to the last, "
+    "linear between them: jaw_open:0:1:0 opens and closes the jaw). Names are: "
+    "jaw_open|smile_left|smile_right|brow_raise|frown|blink|blink_left|blink_right|pucker|"
+    "cheek_puff (left = the subject's left, +x). Empty = neutral.");
 DEFINE_bool(mean_identity, false, "Scan the mean face instead of the random identity drawn from --seed.");
 DEFINE_string(color, "skin",
               "Face colour. Options are: skin (procedural skin, brows, lips) | checker (a checkerboard on "
@@ -81,8 +83,10 @@ DEFINE_double(scale_ratio, 1.0,
 // Output.
 DEFINE_string(format, "ply", "Scan file format. Options are: ply|obj|abs|wrl (abs: FRGC, photo as .ppm).");
 DEFINE_bool(preview, false, "Also write preview.png: a shaded picture of the range image.");
-DEFINE_int32(frames, 10, "synth-sequence: number of frames, in [1, 100000].");
-DEFINE_double(fps, 25.0, "synth-sequence: frame rate (frames per second), in (0, 10000].");
+DEFINE_int32(num_frames, 10, "synth-sequence: number of frames, in [1, 100000].");
+DEFINE_double(head_motion_deg, 0.0,
+              "synth-sequence: head motion, degrees in [0, 45]: yaw A sin(2 pi t), pitch A/2 "
+              "sin(4 pi t) over the sequence (t from 0 to 1), so it starts and ends at rest.");
 // Benchmark.
 DEFINE_int32(bench_scan_vertices, 50000,
              "bench-scan: vertices of the face scanned (about twice as many triangles).");
@@ -286,9 +290,10 @@ int RunSynthSequence(const std::vector<std::string>& positional) {
   const ExpressionRamps ramps = ParseExpressionRamps(FLAGS_expression, "--expression");
   const FaceModel model(TemplateOptionsFromFlags());
   const Stopwatch stopwatch;
-  WriteSynthSequence(FLAGS_out_dir, model, face, ramps, FLAGS_frames, FLAGS_fps, options, FLAGS_seed,
-                     FLAGS_format, CommandJson("synth-sequence"));
-  std::cout << FLAGS_out_dir << ": " << FLAGS_frames << " frames at " << FLAGS_fps << " fps ("
+  WriteSynthSequence(FLAGS_out_dir, model, face, ramps, FLAGS_num_frames, FLAGS_fps,
+                     FLAGS_head_motion_deg, options, FLAGS_seed, FLAGS_format,
+                     CommandJson("synth-sequence"));
+  std::cout << FLAGS_out_dir << ": " << FLAGS_num_frames << " frames at " << FLAGS_fps << " fps ("
             << stopwatch.Seconds() << " s)\n";
   return 0;
 }
@@ -411,8 +416,9 @@ FACEFIT_REGISTER_COMMAND(
 
 FACEFIT_REGISTER_COMMAND(
     "synth-sequence", "Scan a synthetic face over time (4D) with ramping expressions",
-    "--out_dir=D --frames=N [--fps=25] --expression=NAME:W0:W1,... [--seed=S] [flags]",
-    WithCaseFlags({"resolution", "expression", "mean_identity", "eyes", "frames", "fps"}),
+    "--out_dir=D --num_frames=N [--fps=25] --expression=NAME:W0:W1,... [--seed=S] [flags]",
+    WithCaseFlags({"resolution", "expression", "mean_identity", "eyes", "num_frames", "fps",
+                   "head_motion_deg"}),
     RunSynthSequence);
 
 FACEFIT_REGISTER_COMMAND("bench-scan", "Time the virtual scanner against a brute-force ray caster",

@@ -11,6 +11,9 @@ DEFINE_string(template, "", "Template mesh (.obj, .ply): a clean open face; its 
 DEFINE_string(scan, "", "Range scan (.obj, .ply, .abs, .abs.gz, .wrl), any unit.");
 DEFINE_string(out_mesh, "", "Output mesh path (.obj or .ply); written atomically.");
 DEFINE_string(out_dir, "", "Output directory; created when missing.");
+DEFINE_double(fps, 25.0,
+              "Frame rate of a sequence (frames per second), in (0, 10000]: synth-sequence's "
+              "frame times; track's sequence.glb animation.");
 DEFINE_uint64(seed, 1, "Random seed (any non-negative integer); the same seed gives the same bytes.");
 
 namespace facefit::app {

@@ -8,6 +8,7 @@ DECLARE_string(template);
 DECLARE_string(scan);
 DECLARE_string(out_mesh);
 DECLARE_string(out_dir);
+DECLARE_double(fps);
 DECLARE_uint64(seed);
 
 namespace facefit::app {

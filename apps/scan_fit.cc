@@ -48,18 +48,23 @@ ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
     align.initial_scan_from_template = scan_from_template;
     align.converged = true;  // A given pose is taken as final.
     result.alignment["source"] = options.given_pose_source;
-    std::printf("alignment: from %s (scale %.6g)\n", options.given_pose_source.c_str(),
-                scan_from_template.scale);
+    if (options.print) {
+      std::printf("alignment: from %s (scale %.6g)\n", options.given_pose_source.c_str(),
+                  scan_from_template.scale);
+    }
   } else {
     align = Align(template_mesh, scan, options.sicp, options.landmark_start);
     scan_from_template = align.scan_from_template;
     result.alignment = AlignResultToJson(align);
     result.alignment["source"] =
         options.landmark_start != nullptr ? "sicp from the landmarks' similarity" : "sicp";
-    std::printf("alignment: SICP, %d iterations, rms %.4g, scale %.6g, %.3f s%s\n",
-                align.iterations, align.rms_history.empty() ? 0.0 : align.rms_history.back(),
-                scan_from_template.scale, align.seconds, align.converged ? "" : " (not converged)");
-    if (!align.warning.empty()) std::printf("alignment warning: %s\n", align.warning.c_str());
+    if (options.print) {
+      std::printf("alignment: SICP, %d iterations, rms %.4g, scale %.6g, %.3f s%s\n",
+                  align.iterations, align.rms_history.empty() ? 0.0 : align.rms_history.back(),
+                  scan_from_template.scale, align.seconds,
+                  align.converged ? "" : " (not converged)");
+      if (!align.warning.empty()) std::printf("alignment warning: %s\n", align.warning.c_str());
+    }
   }
   result.run = RefineAndFit(template_mesh, scan, scan_from_template, options.fit, options.refine);
   if (options.refine.rounds > 0) {
@@ -69,12 +74,14 @@ ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
     result.alignment["refinement_seconds"] = refined.seconds;
     scan_from_template = refined.scan_from_template;
     align.scan_from_template = scan_from_template;
-    std::printf("pose refined by %zu probe fits: scale %.6g, %.3f s\n", refined.history.size(),
-                scan_from_template.scale, refined.seconds);
+    if (options.print) {
+      std::printf("pose refined by %zu probe fits: scale %.6g, %.3f s\n", refined.history.size(),
+                  scan_from_template.scale, refined.seconds);
+    }
   }
   result.alignment["scan_from_template"] = Sim3ToJson(scan_from_template);
-  PrintReport(result.run.fit);
-  result.verdict = VerdictJson(template_mesh, align, result.run.fit, /*print=*/true);
+  if (options.print) PrintReport(result.run.fit);
+  result.verdict = VerdictJson(template_mesh, align, result.run.fit, options.print);
   return result;
 }
 

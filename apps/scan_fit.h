@@ -23,6 +23,8 @@ struct ScanFitOptions {
   std::string given_pose_source;
   // The similarity SICP starts from instead of its search (the landmarks'). Default none.
   const Sim3* landmark_start = nullptr;
+  // Print what `facefit fit` prints. Default true.
+  bool print = true;
 };
 
 struct ScanFit {
@@ -33,8 +35,8 @@ struct ScanFit {
   nlohmann::json verdict;    // VerdictJson of the fit.
 };
 
-// Aligns (unless options.given_pose), refines the pose and fits, printing what `facefit fit`
-// prints: the alignment line, the stage table, the verdict.
+// Aligns (unless options.given_pose), refines the pose and fits; with options.print, prints what
+// `facefit fit` prints: the alignment line, the stage table, the verdict.
 ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan, const ScanFitOptions& options);
 
 // The metrics JSON of `fit --out_metrics` (texture and landmark entries are the caller's).

@@ -23,7 +23,9 @@
 #                 choice.
 #   7. batch      `facefit bench-batch`: `facefit batch` against a loop of `facefit fit` on six
 #                 100k-point scans, 1 and 2 at a time; throughput, overhead, memory per job.
-# 8-10 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
+#   8. tracking   `facefit bench-track`: a 50-frame synthetic sequence (jaw 0 -> 1 -> 0, smiling)
+#                 tracked with configs/tracking.flags against a fit of every frame from scratch.
+# 9-11 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
 # library only) for the tables and the power-law fits.
 #
 # Usage: scripts/bench.sh BUILD_DIR [REPORT.md]   (run from the checkout; default
@@ -132,6 +134,10 @@ fi
 # --- 7. batch runs: facefit batch against a loop of facefit fit, same scans, same processes ----
 run batch bench-batch --bench_batch_scans=6 --bench_batch_points=100000 --bench_batch_jobs=1,2 \
   --bench_batch_rounds=2
+
+# --- 8. tracking: a synthetic sequence that opens the jaw, smiling, and closes it again ---------
+run track bench-track --bench_track_frames=50 --bench_track_expression=jaw_open:0:1:0,smile_left:0:0.8:0 \
+  --flagfile=configs/tracking.flags
 fi
 
 # --- texture (section 5; its synthetic part needs no shared data) ------------------------------
@@ -425,6 +431,12 @@ if sections_all:
     emit()
     for line in text("batch.out").splitlines():
         emit(line)
+    emit()
+    emit("## 8. Tracking (`facefit track`)")
+    emit()
+    # The per-frame progress lines of the tracked run stay in the log; the tables are the report.
+    for line in text("track.out").split("facefit bench-track:", 1)[-1:]:
+        emit("facefit bench-track:" + line)
     emit()
 
 commands = text("commands.txt").splitlines()

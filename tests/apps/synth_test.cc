@@ -126,8 +126,9 @@ TEST(ScanMesh, ScansASimulatedMeshMonkFace) {
 
 TEST(SynthSequence, WritesFramesWithOnePose) {
   const std::string dir = testing::MakeTempDir("synth_sequence_cmd");
-  const Outcome outcome = RunFacefit("synth-sequence " + std::string(kSmall) +
-                              " --frames=3 --fps=30 --expression=jaw_open:0:1,smile_left:0.5 --out_dir=" + dir);
+  const Outcome outcome = RunFacefit(
+      "synth-sequence " + std::string(kSmall) +
+      " --num_frames=3 --fps=30 --expression=jaw_open:0:1,smile_left:0.5 --out_dir=" + dir);
   ASSERT_EQ(outcome.exit_code, 0) << outcome.output;
   const nlohmann::json sequence = nlohmann::json::parse(testing::ReadFile(dir + "/sequence.json"));
   EXPECT_EQ(sequence["frames"], 3);
@@ -140,7 +141,10 @@ TEST(SynthSequence, WritesFramesWithOnePose) {
   const nlohmann::json last = nlohmann::json::parse(testing::ReadFile(dir + "/frame_00002/case.json"));
   EXPECT_DOUBLE_EQ(last["time_s"].get<double>(), 2.0 / 30.0);
   EXPECT_DOUBLE_EQ(last["face"]["expression"]["jaw_open"].get<double>(), 1.0);
-  EXPECT_EQ(RunFacefit("synth-sequence " + std::string(kSmall) + " --frames=0 --out_dir=" + dir + "/bad").exit_code, 2);
+  EXPECT_EQ(RunFacefit("synth-sequence " + std::string(kSmall) +
+                       " --num_frames=0 --out_dir=" + dir + "/bad")
+                .exit_code,
+            2);
 }
 
 TEST(BenchScan, PrintsATable) {

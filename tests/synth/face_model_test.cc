@@ -286,6 +286,15 @@ TEST(ExpressionRamps, InterpolateLinearly) {
   EXPECT_DOUBLE_EQ(mid.at("smile_left"), 0.5);
   EXPECT_THROW(ParseExpressionRamps("jaw_open:0:1:2", "--expression"), InputError);
   EXPECT_THROW(ParseExpressionRamps("jaw_open:0:3", "--expression"), InputError);
+  EXPECT_THROW(ParseExpressionRamps("jaw_open", "--expression"), InputError);
+}
+
+TEST(ExpressionRamps, KeysAreEvenlySpacedFromFirstToLastFrame) {
+  const ExpressionRamps ramps = ParseExpressionRamps("jaw_open:0:1:0", "--expression");
+  for (const auto& [t, weight] :
+       {std::pair{0.0, 0.0}, {0.25, 0.5}, {0.5, 1.0}, {0.75, 0.5}, {1.0, 0.0}}) {
+    EXPECT_NEAR(ExpressionsAlongRamps(ramps, t).at("jaw_open"), weight, 1e-12) << t;
+  }
 }
 
 TEST(TemplateOptions, CheckNamesTheField) {

@@ -301,7 +301,7 @@ TEST(WriteSynthSequence, FramesShareThePoseAndFollowTheRamp) {
   CaseOptions options = SmallCase();
   options.scanner.noise_sigma_mm = 0.2;
   const ExpressionRamps ramps = ParseExpressionRamps("jaw_open:0:1", "test");
-  WriteSynthSequence(dir, Model(), SynthFaceOptions(), ramps, 3, 25.0, options, 11, "ply");
+  WriteSynthSequence(dir, Model(), SynthFaceOptions(), ramps, 3, 25.0, 0.0, options, 11, "ply");
   ASSERT_TRUE(fs::exists(dir + "/sequence.json"));
   const Sim3 first = ReadSim3Json(dir + "/frame_00000/ground_truth.json");
   const Sim3 last = ReadSim3Json(dir + "/frame_00002/ground_truth.json");
@@ -316,6 +316,22 @@ TEST(WriteSynthSequence, FramesShareThePoseAndFollowTheRamp) {
   // Frame 0 is the neutral face with the case's pose: the same as a single case of the seed.
   const ScanCase single = MakeSynthScanCase(Model(), SynthFaceOptions(), options, 11);
   EXPECT_EQ(single.scan_from_template.translation, first.translation);
+}
+
+TEST(WriteSynthSequence, HeadMotionTurnsTheHeadAndReturnsToRest) {
+  const std::string dir = testing::MakeTempDir("synth_sequence_motion");
+  const ExpressionRamps ramps = ParseExpressionRamps("jaw_open:0", "test");
+  WriteSynthSequence(dir, Model(), SynthFaceOptions(), ramps, 5, 25.0, 6.0, SmallCase(), 11, "ply");
+  const Sim3 rest = ReadSim3Json(dir + "/frame_00000/ground_truth.json");
+  // t = 0.25: yaw 6 sin(pi / 2) = 6 degrees, pitch 3 sin(pi) = 0; t = 1: back at rest.
+  const Sim3 turned = ReadSim3Json(dir + "/frame_00001/ground_truth.json");
+  const Sim3 end = ReadSim3Json(dir + "/frame_00004/ground_truth.json");
+  EXPECT_NEAR(Eigen::AngleAxisd(rest.rotation.transpose() * turned.rotation).angle() * 180.0 / M_PI,
+              6.0, 1e-9);
+  EXPECT_LT((end.rotation - rest.rotation).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_THROW(WriteSynthSequence(dir + "/bad", Model(), SynthFaceOptions(), ramps, 2, 25.0, 50.0,
+                                  SmallCase(), 11, "ply"),
+               InputError);
 }
 
 TEST(CaseOptions, CheckNamesTheField) {

@@ -225,6 +225,27 @@ void WriteRigGlb(const std::string& path, const MorphRig& rig) {
   node.mesh = 0;
   node.scale = {rig.metres_per_unit, rig.metres_per_unit, rig.metres_per_unit};
   model.nodes.push_back(node);
+  if (rig.animation_fps > 0.0 && !rig.targets.empty()) {
+    const size_t frames = rig.targets.size();
+    std::vector<float> times(frames), weights(frames * frames, 0.0f);
+    for (size_t k = 0; k < frames; ++k) {
+      times[k] = static_cast<float>(k / rig.animation_fps);
+      weights[k * frames + k] = 1.0f;  // Keyframe k: target k alone.
+    }
+    tinygltf::AnimationSampler sampler;
+    sampler.input = AddAccessor(&model, times, TINYGLTF_TYPE_SCALAR, 1, 0, /*with_bounds=*/true);
+    sampler.output = AddAccessor(&model, weights, TINYGLTF_TYPE_SCALAR, 1, 0, false);
+    sampler.interpolation = "STEP";
+    tinygltf::AnimationChannel channel;
+    channel.sampler = 0;
+    channel.target_node = 0;
+    channel.target_path = "weights";
+    tinygltf::Animation animation;
+    animation.name = "sequence";
+    animation.samplers.push_back(sampler);
+    animation.channels.push_back(channel);
+    model.animations.push_back(animation);
+  }
   tinygltf::Scene scene;
   scene.nodes = {0};
   model.scenes.push_back(scene);

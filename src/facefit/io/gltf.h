@@ -25,6 +25,9 @@ struct MorphRig {
   // Base colour through the UVs (e.g. the texture atlas), stored as PNG in the file; empty (or a
   // base without UVs): a plain skin colour.
   Image texture;
+  // > 0: an animation "sequence" that shows target k alone from time k / animation_fps (step
+  // interpolation of the morph weights), as a tracked sequence plays its frames; 0: none.
+  double animation_fps = 0.0;
 };
 
 // Writes `rig` to `path` atomically. Throws InputError when it cannot be written; CHECKs that

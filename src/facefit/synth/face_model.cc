@@ -445,7 +445,6 @@ ExpressionWeights ParseExpressionWeights(const std::string& spec, const std::str
 
 ExpressionRamps ParseExpressionRamps(const std::string& spec, const std::string& where) {
   ExpressionRamps ramps;
-  ExpressionWeights starts, ends;
   std::stringstream items(spec);
   std::string item;
   while (std::getline(items, item, ',')) {
@@ -454,13 +453,15 @@ ExpressionRamps ParseExpressionRamps(const std::string& spec, const std::string&
     std::stringstream parts(item);
     std::string part;
     while (std::getline(parts, part, ':')) fields.push_back(part);
-    if (fields.size() != 2 && fields.size() != 3) {
-      ThrowExpected(where, "NAME:W0:W1 (or NAME:W) items separated by commas", "'" + item + "'");
+    if (fields.size() < 2) {
+      ThrowExpected(where, "NAME:W0:W1:... (or NAME:W) items separated by commas",
+                    "'" + item + "'");
     }
-    const std::string last = fields.size() == 3 ? fields[2] : fields[1];
-    const ExpressionWeights first = ParseExpressionWeights(fields[0] + ":" + fields[1], where);
-    const ExpressionWeights second = ParseExpressionWeights(fields[0] + ":" + last, where);
-    if (!ramps.emplace(fields[0], std::make_pair(first.begin()->second, second.begin()->second)).second) {
+    std::vector<double> keys;
+    for (size_t i = 1; i < fields.size(); ++i) {
+      keys.push_back(ParseExpressionWeights(fields[0] + ":" + fields[i], where).begin()->second);
+    }
+    if (!ramps.emplace(fields[0], keys).second) {
       ThrowExpected(where, "each expression at most once", "'" + fields[0] + "' twice");
     }
   }
@@ -469,7 +470,12 @@ ExpressionRamps ParseExpressionRamps(const std::string& spec, const std::string&
 
 ExpressionWeights ExpressionsAlongRamps(const ExpressionRamps& ramps, double t) {
   ExpressionWeights weights;
-  for (const auto& [name, ends] : ramps) weights[name] = ends.first + t * (ends.second - ends.first);
+  for (const auto& [name, keys] : ramps) {
+    const double at = std::clamp(t, 0.0, 1.0) * (keys.size() - 1);
+    const size_t key = std::min(static_cast<size_t>(at), keys.size() - 1);
+    const double next = key + 1 < keys.size() ? keys[key + 1] : keys[key];
+    weights[name] = keys[key] + (at - key) * (next - keys[key]);
+  }
   return weights;
 }
 

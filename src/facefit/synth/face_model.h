@@ -88,12 +88,13 @@ ExpressionWeights ParseExpressionWeights(const std::string& spec, const std::str
 // Throws InputError naming `where` for an unknown name or a weight outside [0, 1].
 void CheckExpressionWeights(const ExpressionWeights& weights, const std::string& where);
 
-// Expression ramps of a sequence: name -> (weight at the first frame, weight at the last).
-using ExpressionRamps = std::map<std::string, std::pair<double, double>>;
-// Parses "name:w0:w1,name:w" (a single weight holds constant). Throws InputError naming `where`
-// as ParseExpressionWeights does.
+// Expression ramps of a sequence: name -> its weights at evenly spaced keys from the first frame
+// (key 0) to the last (a single key holds constant).
+using ExpressionRamps = std::map<std::string, std::vector<double>>;
+// Parses "name:w0:w1:...,name:w" ("jaw_open:0:1:0" opens and closes the jaw). Throws InputError
+// naming `where` as ParseExpressionWeights does.
 ExpressionRamps ParseExpressionRamps(const std::string& spec, const std::string& where);
-// The weights a fraction `t` in [0, 1] along the ramps (linear in t).
+// The weights a fraction `t` in [0, 1] along the ramps (piecewise linear between the keys).
 ExpressionWeights ExpressionsAlongRamps(const ExpressionRamps& ramps, double t);
 
 class FaceModel {

@@ -260,6 +260,12 @@ void CaseOptions::Check() const {
                     std::to_string(value));
     }
   }
+  for (int k = 0; k < 3; ++k) {
+    if (!(std::abs(head_turn_deg[k]) <= 90.0)) {
+      ThrowExpected("CaseOptions.head_turn_deg", "angles in [-90, 90] degrees",
+                    std::to_string(head_turn_deg[k]));
+    }
+  }
   if (!(max_translation_mm >= 0.0 && max_translation_mm <= 10000.0)) {
     ThrowExpected("CaseOptions.max_translation_mm", "a distance in [0, 10000] mm",
                   std::to_string(max_translation_mm));
@@ -271,6 +277,19 @@ void CaseOptions::Check() const {
 }
 
 double CaseOptions::ScanUnitsPerMm() const { return scale_ratio / MillimetresPerUnit(unit); }
+
+namespace {
+
+// Yaw about +y, then pitch about +x, then roll about +z (degrees), as one rotation.
+Eigen::Matrix3d YawPitchRoll(const Eigen::Vector3d& degrees) {
+  const Eigen::Vector3d rad = degrees * M_PI / 180.0;
+  return (Eigen::AngleAxisd(rad(0), Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(rad(1), Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(rad(2), Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix();
+}
+
+}  // namespace
 
 ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::uint64_t seed, int frame) {
   options.Check();
@@ -298,10 +317,12 @@ ScanCase MakeScanCase(const FaceScene& scene, const CaseOptions& options, std::u
   }
   const Eigen::Vector3d ypr_rad = yaw_pitch_roll_deg * M_PI / 180.0;
   Sim3 camera_from_canonical;
-  camera_from_canonical.rotation = Eigen::AngleAxisd(angle_deg * M_PI / 180.0, axis).toRotationMatrix() *
-                                   Eigen::AngleAxisd(ypr_rad(0), Eigen::Vector3d::UnitY()).toRotationMatrix() *
-                                   Eigen::AngleAxisd(ypr_rad(1), Eigen::Vector3d::UnitX()).toRotationMatrix() *
-                                   Eigen::AngleAxisd(ypr_rad(2), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  camera_from_canonical.rotation =
+      Eigen::AngleAxisd(angle_deg * M_PI / 180.0, axis).toRotationMatrix() *
+      Eigen::AngleAxisd(ypr_rad(0), Eigen::Vector3d::UnitY()).toRotationMatrix() *
+      Eigen::AngleAxisd(ypr_rad(1), Eigen::Vector3d::UnitX()).toRotationMatrix() *
+      Eigen::AngleAxisd(ypr_rad(2), Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+      YawPitchRoll(options.head_turn_deg);
   const Eigen::Vector3d target =
       jitter - Eigen::Vector3d(0, 0, options.scanner.distance_mm + (scene.measures.front_z - centre.z()));
   camera_from_canonical.translation = target - camera_from_canonical.rotation * centre;
@@ -453,15 +474,21 @@ ScanCase MakeSynthScanCase(const FaceModel& model, const SynthFaceOptions& face,
   return MakeScanCase(scene, options, seed);
 }
 
-void WriteSynthSequence(const std::string& dir, const FaceModel& model, const SynthFaceOptions& face,
-                        const ExpressionRamps& ramps, int frames, double fps, const CaseOptions& options,
-                        std::uint64_t seed, const std::string& format, const nlohmann::json& command) {
+void WriteSynthSequence(const std::string& dir, const FaceModel& model,
+                        const SynthFaceOptions& face, const ExpressionRamps& ramps, int frames,
+                        double fps, double head_motion_deg, const CaseOptions& options,
+                        std::uint64_t seed, const std::string& format,
+                        const nlohmann::json& command) {
   if (frames < 1 || frames > 100000) {
     ThrowExpected("frames", "a frame count in [1, 100000]", std::to_string(frames));
   }
   if (!(fps > 0.0 && fps <= 10000.0)) ThrowExpected("fps", "a rate in (0, 10000]", std::to_string(fps));
+  if (!(head_motion_deg >= 0.0 && head_motion_deg <= 45.0)) {
+    ThrowExpected("head_motion_deg", "an angle in [0, 45] degrees",
+                  std::to_string(head_motion_deg));
+  }
   ExpressionWeights ends;
-  for (const auto& [name, ramp] : ramps) ends[name] = std::max(ramp.first, ramp.second);
+  for (const auto& [name, keys] : ramps) ends[name] = *std::max_element(keys.begin(), keys.end());
   CheckExpressionWeights(ends, "expression ramps");
   options.Check();
   const FaceIdentity identity = SynthIdentity(face, seed);
@@ -470,12 +497,16 @@ void WriteSynthSequence(const std::string& dir, const FaceModel& model, const Sy
   const FaceMeasures neutral = MeasureFace(model.GenerateMesh(identity));
   nlohmann::json frame_list = nlohmann::json::array();
   nlohmann::json ramps_json = nlohmann::json::object();
-  for (const auto& [name, ramp] : ramps) ramps_json[name] = {ramp.first, ramp.second};
+  for (const auto& [name, keys] : ramps) ramps_json[name] = keys;
   for (int f = 0; f < frames; ++f) {
     const double t = frames == 1 ? 0.0 : static_cast<double>(f) / (frames - 1);
     const ExpressionWeights weights = ExpressionsAlongRamps(ramps, t);
     const FaceScene scene = SynthFaceScene(model, identity, weights, face.color, skin, face.eyeballs, &neutral);
-    ScanCase scan_case = MakeScanCase(scene, options, seed, f);
+    CaseOptions frame_options = options;
+    frame_options.head_turn_deg =
+        Eigen::Vector3d(head_motion_deg * std::sin(2 * M_PI * t),
+                        0.5 * head_motion_deg * std::sin(4 * M_PI * t), 0.0);
+    ScanCase scan_case = MakeScanCase(scene, frame_options, seed, f);
     char name[32];
     std::snprintf(name, sizeof(name), "frame_%05d", f);
     scan_case.parameters["time_s"] = f / fps;
@@ -483,8 +514,13 @@ void WriteSynthSequence(const std::string& dir, const FaceModel& model, const Sy
     WriteScanCase((std::filesystem::path(dir) / name).string(), scan_case, format);
     frame_list.push_back({{"folder", name}, {"time_s", f / fps}, {"expression", scene.description["expression"]}});
   }
-  const nlohmann::json sequence = {{"frames", frames}, {"fps", fps},         {"seed", seed},
-                                   {"format", format}, {"ramps", ramps_json}, {"frame_list", frame_list},
+  const nlohmann::json sequence = {{"frames", frames},
+                                   {"fps", fps},
+                                   {"seed", seed},
+                                   {"head_motion_deg", head_motion_deg},
+                                   {"format", format},
+                                   {"ramps", ramps_json},
+                                   {"frame_list", frame_list},
                                    {"command", command}};
   WriteFileAtomically((std::filesystem::path(dir) / "sequence.json").string(), sequence.dump(2) + "\n");
 }

@@ -107,6 +107,9 @@ struct CaseOptions {
   double max_yaw_deg = 0.0;
   double max_pitch_deg = 0.0;
   double max_roll_deg = 0.0;
+  // A fixed turn by yaw, pitch and roll (degrees, each in [-90, 90]) of the head about its centre,
+  // applied before the random ones: a sequence's head motion (synth-sequence). Default none.
+  Eigen::Vector3d head_turn_deg = Eigen::Vector3d::Zero();
   // The face's centre is shifted from the camera's axis (and along it) by a uniform amount in
   // [-max_translation_mm, max_translation_mm] per axis. Default 20. In [0, 10000].
   double max_translation_mm = 20.0;
@@ -181,12 +184,15 @@ ScanCase MakeSynthScanCase(const FaceModel& model, const SynthFaceOptions& face,
                            const CaseOptions& options, std::uint64_t seed);
 
 // synth-sequence: `frames` scans (frames >= 1) of the seed's identity whose expression weights
-// ramp linearly from the first to the last frame, all with the same pose (a fixed camera) and
-// fresh noise per frame, written to dir/frame_00000, dir/frame_00001, ... in `format`, plus
-// dir/sequence.json (frames, fps, ramps, the time of each frame). `face.expression` is ignored.
-// Throws InputError for invalid arguments.
-void WriteSynthSequence(const std::string& dir, const FaceModel& model, const SynthFaceOptions& face,
-                        const ExpressionRamps& ramps, int frames, double fps, const CaseOptions& options,
+// follow the ramps from the first to the last frame, the head turning by yaw
+// head_motion_deg sin(2 pi t) and pitch head_motion_deg / 2 sin(4 pi t) (t from 0 at the first
+// frame to 1 at the last, so it starts and ends in the seed's pose; head_motion_deg in [0, 45])
+// before a fixed camera, and fresh noise per frame, written to dir/frame_00000, dir/frame_00001,
+// ... in `format`, plus dir/sequence.json (frames, fps, ramps, the time of each frame).
+// `face.expression` is ignored. Throws InputError for invalid arguments.
+void WriteSynthSequence(const std::string& dir, const FaceModel& model,
+                        const SynthFaceOptions& face, const ExpressionRamps& ramps, int frames,
+                        double fps, double head_motion_deg, const CaseOptions& options,
                         std::uint64_t seed, const std::string& format,
                         const nlohmann::json& command = nlohmann::json::object());
 

@@ -1,0 +1,138 @@
+// facefit bench-track: tracking accuracy, drift and speed on a synthetic 4D sequence with exact
+// ground truth per frame (synth-sequence), against fitting every frame from scratch (its own
+// alignment and the full schedule) in the same run.
+
+#include <gflags/gflags.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "apps/command.h"
+#include "apps/flags_track.h"
+#include "apps/run_self.h"
+#include "apps/scan_fit.h"
+#include "apps/track.h"
+#include "facefit/io/read_mesh.h"
+#include "facefit/util/atomic_file.h"
+#include "facefit/util/errors.h"
+#include "facefit/util/stopwatch.h"
+
+DEFINE_int32(bench_track_frames, 30, "Frames of the sequence (>= 2).");
+DEFINE_int32(bench_track_resolution, 2000, "Template and face model vertices (synth-template).");
+DEFINE_string(bench_track_expression, "jaw_open:0:1,smile_left:0:0.8",
+              "The sequence's expression ramps (synth-sequence --expression).");
+DEFINE_double(bench_track_head_motion_deg, 5.0,
+              "The head's motion over the sequence (synth-sequence --head_motion_deg), degrees.");
+DEFINE_uint64(bench_track_seed, 5, "The sequence's identity and noise (synth-sequence --seed).");
+DEFINE_bool(bench_track_from_scratch, true,
+            "Also fit every frame from scratch, the baseline (false: tracking only, quicker).");
+DEFINE_string(bench_track_work_dir, "",
+              "Folder for the sequence and outputs (kept). Default: a temporary folder, removed.");
+
+namespace facefit::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+double MeanError(const Points& fitted, const Points& truth) {
+  return (fitted - truth).rowwise().norm().mean();
+}
+
+int RunBenchTrack(const std::vector<std::string>& positional) {
+  if (!positional.empty())
+    ThrowExpected("facefit bench-track", "flags only", "'" + positional[0] + "'");
+  if (FLAGS_bench_track_frames < 2) {
+    ThrowExpected("--bench_track_frames", ">= 2", std::to_string(FLAGS_bench_track_frames));
+  }
+  const TrackOptions options = TrackOptionsFromFlags();
+  ScanFitOptions alone_options = options.first;
+  alone_options.print = false;
+  const bool temporary = FLAGS_bench_track_work_dir.empty();
+  const fs::path work =
+      temporary ? fs::temp_directory_path() / ("facefit_bench_track." + std::to_string(getpid()))
+                : fs::path(FLAGS_bench_track_work_dir);
+  MakeDirectories(work.string());
+  const std::string log = (work / "runs.log").string();
+  const std::string template_path = (work / "template.obj").string();
+  const std::string resolution = "--resolution=" + std::to_string(FLAGS_bench_track_resolution);
+  RunSelf({{"synth-template", resolution, "--out_mesh=" + template_path},
+           {"synth-sequence", resolution, "--seed=" + std::to_string(FLAGS_bench_track_seed),
+            "--num_frames=" + std::to_string(FLAGS_bench_track_frames),
+            "--expression=" + FLAGS_bench_track_expression,
+            "--head_motion_deg=" + std::to_string(FLAGS_bench_track_head_motion_deg),
+            "--out_dir=" + (work / "seq").string()}},
+          1, log);
+  const Mesh template_mesh = ReadMesh(template_path);
+  const std::vector<std::string> frames = ListFrames((work / "seq" / "*" / "scan.ply").string());
+
+  const std::string out = (work / "track").string();
+  const TrackSummary summary = TrackSequence(template_mesh, template_path, frames, out, options);
+  std::printf("\n");
+
+  std::printf(
+      "facefit bench-track: %zu frames of synth-sequence --expression=%s "
+      "--head_motion_deg=%g --seed=%llu, %d-vertex template; tracked "
+      "(--track_iterations=%d, --track_rigid_iterations=%d) against a fit of every frame "
+      "from scratch (its own alignment, full schedule)\n\n",
+      frames.size(), FLAGS_bench_track_expression.c_str(), FLAGS_bench_track_head_motion_deg,
+      static_cast<unsigned long long>(FLAGS_bench_track_seed), template_mesh.num_vertices(),
+      options.next.schedule.iterations_per_stage, options.rigid_iterations);
+  std::printf(
+      "| frame | scan points | tracked error mm | from scratch error mm | from scratch s |\n");
+  std::printf("|---|---|---|---|---|\n");
+  std::vector<double> tracked, fresh;
+  double fresh_seconds = 0.0;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const fs::path folder = fs::path(frames[k]).parent_path();
+    const Points truth = ReadMesh((folder / "ground_truth.ply").string()).positions;
+    const Mesh scan = ReadMesh(frames[k]);
+    tracked.push_back(
+        MeanError(ReadMesh(FramePath(out, static_cast<int>(k), "obj")).positions, truth));
+    double seconds = 0.0;
+    if (FLAGS_bench_track_from_scratch) {
+      const Stopwatch clock;
+      const ScanFit alone = AlignAndFitScan(template_mesh, scan, alone_options);
+      seconds = clock.Seconds();
+      fresh.push_back(MeanError(alone.run.fit.fitted.positions, truth));
+    } else {
+      fresh.push_back(std::nan(""));
+    }
+    fresh_seconds += seconds;
+    std::printf("| %zu | %d | %.3f | %.3f | %.2f |\n", k, scan.num_vertices(), tracked.back(),
+                fresh.back(), seconds);
+  }
+  double mean_tracked = 0.0, mean_fresh = 0.0;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    mean_tracked += tracked[k] / frames.size();
+    mean_fresh += fresh[k] / frames.size();
+  }
+  std::printf(
+      "\ntracked: mean per-frame error %.3f mm, %+.3f mm above frame 0's (%.3f); drift "
+      "(last frame minus first) %+.3f mm; %.2f frames/s wall (loading, pairs, solves, "
+      "outputs)\n",
+      mean_tracked, mean_tracked - tracked[0], tracked[0], tracked.back() - tracked[0],
+      summary.frames / summary.seconds);
+  if (FLAGS_bench_track_from_scratch) {
+    std::printf("from scratch: mean per-frame error %.3f mm; %.2f frames/s (fits only)\n",
+                mean_fresh, frames.size() / fresh_seconds);
+  }
+  if (temporary) fs::remove_all(work);
+  return 0;
+}
+
+}  // namespace
+
+FACEFIT_REGISTER_COMMAND("bench-track",
+                         "Benchmark tracking: error per frame, drift and speed against fresh fits",
+                         "[--bench_track_frames=30] [--bench_track_resolution=2000] "
+                         "[--bench_track_expression=NAME:W0:W1,...] [--track_iterations=5] [...]",
+                         {"cmd_bench_track.cc", "flags_track.cc", "flags_fit.cc", "flags_sicp.cc",
+                          "flags_loss.cc", "rig_unit", "fps"},
+                         RunBenchTrack);
+
+}  // namespace facefit::app

@@ -1,0 +1,301 @@
+#include "apps/track.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "apps/batch.h"
+#include "facefit/correspond/pairs.h"
+#include "facefit/geometry/closest_point.h"
+#include "facefit/io/gltf.h"
+#include "facefit/io/read_mesh.h"
+#include "facefit/io/transform_json.h"
+#include "facefit/mesh/normals.h"
+#include "facefit/pipeline/verdict.h"
+#include "facefit/util/atomic_file.h"
+#include "facefit/util/errors.h"
+#include "facefit/util/natural_order.h"
+#include "facefit/util/stopwatch.h"
+#include "solvers/closed_form/umeyama.h"
+
+namespace facefit::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+double Diagonal(const Mesh& mesh) {
+  return (mesh.positions.colwise().maxCoeff() - mesh.positions.colwise().minCoeff()).norm();
+}
+
+// What the next frame starts from.
+struct TrackState {
+  bool started = false;
+  Sim3 pose;              // scan_from_template of the last fitted frame.
+  Points positions;       // Its fitted vertices (scan frame).
+  double diagonal = 0.0;  // Its scan's bounding-box diagonal (a unit check).
+  std::shared_ptr<ShellSystem> system;
+};
+
+// The previous run's frames 0..k-1 when they match `frames`; fills `state` from the last fitted
+// one. Returns k.
+int ResumePoint(const std::string& dir, const std::vector<std::string>& frames, TrackState* state) {
+  int k = 0;
+  for (; k < static_cast<int>(frames.size()); ++k) {
+    std::ifstream in(FramePath(dir, k, "json"));
+    if (!in) break;
+    const nlohmann::json record = nlohmann::json::parse(in, nullptr, false);
+    if (!record.is_object() || record.value("source", "") != frames[k]) break;
+    if (record.value("status", "") == "skipped") continue;
+    if (!fs::is_regular_file(FramePath(dir, k, "obj"))) break;
+    state->started = true;
+    state->pose = Sim3FromJson(record.at("scan_from_template"), FramePath(dir, k, "json"));
+    state->positions = ReadMesh(FramePath(dir, k, "obj")).positions;
+    state->diagonal = record.at("scan_diagonal").get<double>();
+  }
+  return k;
+}
+
+void RemoveFrameOutputs(const std::string& dir) {
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_regular_file() && name.rfind("frame_", 0) == 0) fs::remove(entry.path());
+  }
+}
+
+// The rigid motion (scan frame to scan frame) that moves the last fit, `previous`, onto the new
+// frame: point-to-plane ICP of a sample of its vertices on the frame's surface, pairs rejected
+// by the fit's rules (`size`: the template size h in scan units), `iterations` rounds of pairing
+// and one solve, fewer when a round stops moving.
+Sim3 RigidUpdate(const Points& previous, const Triangles& triangles, const SurfaceIndex& scan,
+                 const ShellFitOptions& fit, double size, int iterations) {
+  constexpr int kSample = 1000;  // Queries per round: ~1 ms, and plenty for 6 unknowns.
+  const int stride = std::max<int>(1, static_cast<int>(previous.rows()) / kSample);
+  const int count = static_cast<int>((previous.rows() + stride - 1) / stride);
+  const Points all_normals = VertexNormals(previous, triangles);
+  Points source(count, 3), normals(count, 3);
+  for (int i = 0; i < count; ++i) {
+    source.row(i) = previous.row(i * stride);
+    normals.row(i) = all_normals.row(i * stride);
+  }
+  PairOptions rules;
+  rules.max_normal_angle_deg = fit.max_normal_angle_deg;
+  rules.reject_scan_boundary = fit.reject_scan_boundary;
+  rules.max_distance = fit.max_distance * size;
+  PointToPlaneSolveOptions solve;
+  solve.estimate_scale = false;
+  Sim3 motion;
+  for (int round = 0; round < iterations; ++round) {
+    const Points moved = motion.Apply(source);
+    const Pairs pairs = FindPairs(moved, motion.Rotate(normals), {}, scan, rules);
+    if (pairs.NumAccepted() < 6) break;
+    Sim3 step;
+    if (!EstimateSimilarityPointToPlane(moved, pairs.target, pairs.target_normal, pairs.weight,
+                                        solve, &step)) {
+      break;
+    }
+    motion = step * motion;
+    const double turn = Eigen::AngleAxisd(step.rotation).angle();
+    if (turn * size + step.translation.norm() < 1e-6 * size) break;  // Converged.
+  }
+  return motion;
+}
+
+}  // namespace
+
+std::vector<std::string> ListFrames(const std::string& spec) {
+  std::vector<std::string> frames;
+  if (fs::is_directory(spec)) {
+    for (const fs::directory_entry& entry : fs::directory_iterator(spec)) {
+      if (entry.is_regular_file() && !MeshExtensionOf(entry.path().string()).empty()) {
+        frames.push_back(entry.path().string());
+      }
+    }
+    std::sort(frames.begin(), frames.end(), NaturalLess);
+  } else {
+    for (const std::string& path : GlobFiles(spec)) {
+      if (!MeshExtensionOf(path).empty()) frames.push_back(path);
+    }
+  }
+  return frames;
+}
+
+std::string FramePath(const std::string& dir, int k, const char* extension) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "frame_%05d.%s", k, extension);
+  return (fs::path(dir) / name).string();
+}
+
+TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& template_path,
+                           const std::vector<std::string>& frames, const std::string& out_dir,
+                           const TrackOptions& options) {
+  MakeDirectories(out_dir);
+  TrackState state;
+  int start = 0;
+  if (options.resume) {
+    start = ResumePoint(out_dir, frames, &state);
+  } else {
+    RemoveFrameOutputs(out_dir);
+  }
+  RemoveStrayTemporaries(out_dir);
+  const double template_radius =
+      std::sqrt((template_mesh.positions.rowwise() - template_mesh.positions.colwise().mean())
+                    .rowwise()
+                    .squaredNorm()
+                    .mean());
+  const VerdictOptions verdict_options;
+  const VerdictTemplate judged = MakeVerdictTemplate(template_mesh, verdict_options);
+  std::printf("facefit track: %zu frames (%s ...), template %s (%d vertices)%s\n", frames.size(),
+              frames.front().c_str(), template_path.c_str(), template_mesh.num_vertices(),
+              start > 0 ? (", resuming at frame " + std::to_string(start)).c_str() : "");
+
+  const Stopwatch clock;
+  for (int k = start; k < static_cast<int>(frames.size()); ++k) {
+    const Stopwatch frame_clock;
+    nlohmann::json record = {{"frame", k}, {"source", frames[k]}};
+    try {
+      const Stopwatch load_clock;
+      const Mesh scan = ReadMesh(frames[k]);
+      record["load_seconds"] = load_clock.Seconds();
+      const double diagonal = Diagonal(scan);
+      if (state.started && (diagonal > 3.0 * state.diagonal || diagonal < state.diagonal / 3.0)) {
+        ThrowExpected(frames[k], "a frame in the units of the previous ones",
+                      "a scan " + std::to_string(diagonal / state.diagonal) + " times their size");
+      }
+      FitResult fit;
+      Sim3 pose;
+      if (!state.started) {
+        ScanFit result = AlignAndFitScan(template_mesh, scan, options.first);
+        pose = result.align.scan_from_template;
+        record["alignment"] = result.alignment;
+        fit = std::move(result.run.fit);
+        record["temporal"] = {{"start", "full alignment and fit"}};
+      } else {
+        const Stopwatch index_clock;
+        const SurfaceIndex index(scan);  // The rigid update's and the fit's.
+        const double index_seconds = index_clock.Seconds();
+        const Stopwatch rigid_clock;
+        const double size = state.pose.scale * template_radius;
+        const Sim3 motion = RigidUpdate(state.positions, template_mesh.triangles, index,
+                                        options.next, size, options.rigid_iterations);
+        const double rigid_seconds = rigid_clock.Seconds();
+        pose = motion * state.pose;
+        const Points initial = motion.Apply(state.positions);
+        FitSession session(template_mesh, pose, options.next, state.system);
+        fit = session.Fit(index, &initial);
+        record["index_seconds"] = index_seconds;
+        const Eigen::AngleAxisd turn(motion.rotation);
+        record["temporal"] = {{"start", "previous fit, rigidly moved"},
+                              {"rigid_iterations", options.rigid_iterations},
+                              {"rigid_seconds", rigid_seconds},
+                              {"rigid_rotation_deg", turn.angle() * 180.0 / M_PI},
+                              {"rigid_translation", motion.translation.norm()},
+                              {"shell_iterations", options.next.schedule.iterations_per_stage}};
+      }
+      const FitVerdict verdict = JudgeFit(template_mesh, judged, pose, fit, "", verdict_options);
+      WriteMesh(FramePath(out_dir, k, "obj"), fit.fitted);
+      state.started = true;
+      state.pose = pose;
+      state.positions = fit.fitted.positions;
+      state.diagonal = diagonal;
+      state.system = fit.shell_system;
+      record["status"] = verdict.ok ? "ok" : "suspect";
+      record["verdict"] = VerdictToJson(verdict, verdict_options);
+      record["rms"] = fit.rms;
+      record["accepted_fraction"] = fit.accepted_fraction;
+      record["scan_from_template"] = Sim3ToJson(pose);
+      record["scan_diagonal"] = diagonal;
+      record["scan_vertices"] = scan.num_vertices();
+      record["fit_seconds"] = fit.seconds;
+      record["setup_seconds"] = fit.setup_seconds;
+      record["pair_seconds"] = fit.pair_seconds;
+      record["solve_seconds"] = fit.solve_seconds;
+    } catch (const InputError& error) {
+      record["status"] = "skipped";
+      record["error"] = error.what();
+      std::fprintf(stderr, "facefit track: frame %d skipped: %s\n", k, error.what());
+    }
+    record["seconds"] = frame_clock.Seconds();
+    WriteFileAtomically(FramePath(out_dir, k, "json"), record.dump(2) + "\n");
+    if (options.stop_on_error && record["status"] == "skipped") {
+      throw InputError(record["error"].get<std::string>() + " (--stop_on_error)");
+    }
+    const int done = k - start + 1, left = static_cast<int>(frames.size()) - k - 1;
+    const double rate = done / clock.Seconds();
+    std::printf("frame %d/%zu %s: %s", k + 1, frames.size(), frames[k].c_str(),
+                record["status"].get<std::string>().c_str());
+    if (record.contains("rms")) {
+      std::printf(", rms %.4g, %.1f%% paired", record["rms"].get<double>(),
+                  100.0 * record["accepted_fraction"].get<double>());
+    }
+    std::printf("; %.2f frames/s, ETA %s\n", rate, FormatClock(left / rate).c_str());
+    std::fflush(stdout);
+  }
+
+  TrackSummary summary;
+  summary.frames = static_cast<int>(frames.size());
+  summary.resumed_at = start;
+  summary.seconds = clock.Seconds();
+
+  // The whole sequence from the frame records: metrics.json and sequence.glb.
+  nlohmann::json metrics = {{"frames", nlohmann::json::array()},
+                            {"fps", options.fps},
+                            {"template", template_path},
+                            {"units", "lengths in scan units, times in seconds"}};
+  MorphRig rig;
+  rig.metres_per_unit = options.metres_per_unit;
+  rig.animation_fps = options.fps;
+  int fitted = 0, skipped = 0, suspect = 0;
+  double seconds = 0.0;
+  for (int k = 0; k < static_cast<int>(frames.size()); ++k) {
+    std::ifstream in(FramePath(out_dir, k, "json"));
+    const nlohmann::json record = nlohmann::json::parse(in);
+    metrics["frames"].push_back(record);
+    seconds += record.at("seconds").get<double>();
+    if (record.at("status") == "skipped") {
+      ++skipped;
+      if (!rig.targets.empty()) rig.targets.push_back(rig.targets.back());  // Holds the last pose.
+    } else {
+      ++fitted;
+      suspect += record.at("status") == "suspect";
+      const Mesh mesh = ReadMesh(FramePath(out_dir, k, "obj"));
+      if (rig.targets.empty()) {
+        rig.base = mesh;
+        for (int j = 0; j < k; ++j) rig.targets.push_back(mesh.positions);  // Before the first fit.
+      }
+      rig.targets.push_back(mesh.positions);
+    }
+    char name[32];
+    std::snprintf(name, sizeof(name), "frame_%05d", k);
+    rig.target_names.push_back(name);
+  }
+  metrics["fitted"] = fitted;
+  metrics["skipped"] = skipped;
+  metrics["suspect"] = suspect;
+  metrics["frames_per_second"] = seconds > 0.0 ? frames.size() / seconds : 0.0;
+  WriteFileAtomically((fs::path(out_dir) / "metrics.json").string(), metrics.dump(2) + "\n");
+  if (fitted > 0) {
+    rig.base.normals.resize(0, 3);
+    WriteRigGlb((fs::path(out_dir) / "sequence.glb").string(), rig);
+  }
+  std::printf(
+      "facefit track: %d frames fitted (%d suspect), %d skipped, %.2f frames/s; wrote "
+      "%s/frame_*.obj, metrics.json%s\n",
+      fitted, suspect, skipped, frames.size() / std::max(seconds, 1e-9), out_dir.c_str(),
+      fitted > 0 ? ", sequence.glb" : "");
+  if (fitted == 0) {
+    ThrowExpected("the frames", "at least one that could be fitted",
+                  "none (metrics.json says why)");
+  }
+  summary.fitted = fitted;
+  summary.skipped = skipped;
+  summary.suspect = suspect;
+  return summary;
+}
+
+}  // namespace facefit::app

@@ -1,0 +1,54 @@
+#pragma once
+// Tracking a 4D scan sequence (method.md section 5), shared by `facefit track` and
+// `facefit bench-track`. The first readable frame is aligned and fitted in full; every later
+// frame starts from the previous fit, moved onto the new frame by a short rigid ICP (head motion
+// stays motion, not deformation), and is fitted by a few shell iterations at the schedule's last
+// stiffness on the first frame's shell system. Frames that fail to read, or come in other units,
+// are reported and skipped (the next frame starts from the last fitted one).
+//
+// Outputs in `out_dir`: frame_NNNNN.obj (template topology; frame and units of the frame) and
+// frame_NNNNN.json per frame (written as each frame ends, so a run can resume), metrics.json (all
+// frames) and sequence.glb (the first fit with one morph target per frame, animated at fps).
+
+#include <string>
+#include <vector>
+
+#include "apps/scan_fit.h"
+#include "facefit/mesh/mesh.h"
+
+namespace facefit::app {
+
+struct TrackOptions {
+  // The first frame's alignment and fit (the `fit` flags).
+  ScanFitOptions first;
+  // Every later frame's fit: first.fit with one stage at the last stage's coefficients.
+  ShellFitOptions next;
+  // Rounds of the rigid update (point-to-plane ICP of the previous fit onto the frame, the fit's
+  // pair rules); 0 skips it.
+  int rigid_iterations = 10;
+  double fps = 25.0;               // Of the glb's animation, > 0.
+  double metres_per_unit = 0.001;  // The glb's scale.
+  bool resume = false;             // Continue after the last complete frame in out_dir.
+  bool stop_on_error = false;      // A frame that cannot be fitted ends the run (InputError).
+};
+
+// The frames named by `spec`: every mesh file of a folder, or the mesh files a pattern matches;
+// natural name order.
+std::vector<std::string> ListFrames(const std::string& spec);
+
+struct TrackSummary {
+  int frames = 0, fitted = 0, skipped = 0, suspect = 0;
+  int resumed_at = 0;    // First frame this run fitted (0 unless resumed).
+  double seconds = 0.0;  // Wall time of the frames this run fitted, loading included.
+};
+
+// Tracks `frames` into `out_dir` (created), printing a progress line per frame. Throws InputError
+// when no frame could be fitted.
+TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& template_path,
+                           const std::vector<std::string>& frames, const std::string& out_dir,
+                           const TrackOptions& options);
+
+// out_dir/frame_NNNNN.<extension> of frame k.
+std::string FramePath(const std::string& out_dir, int k, const char* extension);
+
+}  // namespace facefit::app

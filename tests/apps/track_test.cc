@@ -1,0 +1,154 @@
+// facefit track on a synthetic 4D sequence: one mesh per frame in template topology that follows
+// the ground truth, frames in natural order, the metrics, a sequence.glb with one morph target
+// per frame and its animation (the Khronos validator), a resumed run equal to an uninterrupted
+// one, and bad frames reported and skipped.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "facefit/io/gltf.h"
+#include "facefit/io/read_mesh.h"
+#include "support/gltf_validator.h"
+#include "support/test_data.h"
+
+namespace facefit {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::Outcome;
+using testing::RunFacefit;
+
+// A 2000-vertex template and a sequence that opens the jaw, smiling, and closes it again.
+std::string MakeSequence(const std::string& name, int frames) {
+  const std::string dir = testing::MakeTempDir(name);
+  const Outcome t = RunFacefit("synth-template --resolution=2000 --out_mesh=" + dir + "/t.obj");
+  EXPECT_EQ(t.exit_code, 0) << t.output;
+  const Outcome s = RunFacefit(
+      "synth-sequence --seed=5 --resolution=2000 --num_frames=" + std::to_string(frames) +
+      " --expression=jaw_open:0:0.6:0,smile_left:0:0.5:0 --out_dir=" + dir + "/seq");
+  EXPECT_EQ(s.exit_code, 0) << s.output;
+  return dir;
+}
+
+double MeanError(const Mesh& fitted, const Mesh& truth) {
+  return (fitted.positions - truth.positions).rowwise().norm().mean();
+}
+
+std::string Track(const std::string& dir, const std::string& out, const std::string& extra = "") {
+  return "track --template=" + dir + "/t.obj --frames='" + dir +
+         "/seq/*/scan.ply' --out_dir=" + out + " " + extra;
+}
+
+TEST(TrackCli, FollowsTheSequenceAndWritesFramesMetricsAndAnAnimatedGlb) {
+  const std::string dir = MakeSequence("track", 12);
+  const std::string out = dir + "/out";
+  const Outcome run =
+      RunFacefit(Track(dir, out, "--flagfile=" + testing::SourceDir() + "/configs/tracking.flags"));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("frames/s, ETA"), std::string::npos) << run.output;
+
+  const Mesh template_mesh = ReadMesh(dir + "/t.obj");
+  const nlohmann::json metrics = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
+  ASSERT_EQ(metrics.at("frames").size(), 12u);
+  EXPECT_EQ(metrics.at("fitted"), 12);
+  double first = 0.0, last_error = 0.0, worst = 0.0;
+  for (int k = 0; k < 12; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "frame_%05d", k);
+    const nlohmann::json& frame = metrics.at("frames").at(k);
+    // Natural order: frame_00002 before frame_00010 whatever the listing order.
+    EXPECT_NE(frame.at("source").get<std::string>().find(name), std::string::npos) << frame;
+    EXPECT_NE(frame.at("status"), "skipped") << frame;
+    const Mesh fitted = ReadMesh(out + "/" + name + ".obj");
+    ASSERT_EQ(fitted.num_vertices(), template_mesh.num_vertices());
+    ASSERT_EQ(fitted.num_triangles(), template_mesh.num_triangles());
+    const double error = MeanError(fitted, ReadMesh(dir + "/seq/" + name + "/ground_truth.ply"));
+    if (k == 0) first = error;
+    last_error = error;
+    worst = std::max(worst, error);
+  }
+  // The face returns to neutral: the last frame is as accurate as the first (no drift), and no
+  // frame in between loses the face (bench-track measures the rest).
+  EXPECT_LT(first, 4.0);
+  EXPECT_LT(std::abs(last_error - first), 0.5) << "first " << first << ", last " << last_error;
+  EXPECT_LT(worst, first + 3.0) << "first " << first;
+
+  const MorphRig rig = ReadRigGlb(out + "/sequence.glb");
+  ASSERT_EQ(rig.targets.size(), 12u);
+  EXPECT_EQ(rig.target_names.front(), "frame_00000");
+  const Mesh last = ReadMesh(out + "/frame_00011.obj");
+  EXPECT_LT((rig.targets.back() - last.positions).cwiseAbs().maxCoeff(), 1e-3);
+  FACEFIT_EXPECT_VALID_GLTF(out + "/sequence.glb");
+}
+
+TEST(TrackCli, ResumeContinuesAfterTheLastCompleteFrameAndMatchesAWholeRun) {
+  const std::string dir = MakeSequence("track_resume", 6);
+  ASSERT_EQ(RunFacefit(Track(dir, dir + "/whole")).exit_code, 0);
+  // A run that ended after frame 2: its later outputs removed, as a kill before them leaves it.
+  ASSERT_EQ(RunFacefit(Track(dir, dir + "/cut")).exit_code, 0);
+  for (int k = 3; k < 6; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "/cut/frame_%05d", k);
+    fs::remove(dir + name + ".obj");
+    fs::remove(dir + name + ".json");
+  }
+  std::ofstream(dir + "/cut/frame_00003.obj.tmp-99-0") << "half a file";
+  const Outcome resumed = RunFacefit(Track(dir, dir + "/cut", "--resume"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("resuming at frame 3"), std::string::npos) << resumed.output;
+  EXPECT_FALSE(fs::exists(dir + "/cut/frame_00003.obj.tmp-99-0"));
+  // Frames 0-2 are the first run's; 3-5 follow from frame 2's mesh and pose as read back (exact:
+  // shortest round-trip numbers), on a fresh shell system where the whole run updated frame 0's
+  // factor, hence equal to rounding.
+  for (int k = 0; k < 6; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "/frame_%05d.obj", k);
+    const Mesh resumed_mesh = ReadMesh(dir + "/cut" + name),
+               whole = ReadMesh(dir + "/whole" + name);
+    EXPECT_LT((resumed_mesh.positions - whole.positions).cwiseAbs().maxCoeff(), 1e-6) << k;
+  }
+}
+
+TEST(TrackCli, UnreadableAndMixedUnitFramesAreSkippedAndReported) {
+  const std::string dir = MakeSequence("track_bad", 4);
+  // Frame 1 corrupt, frame 2 in metres among millimetres.
+  std::ofstream(dir + "/seq/frame_00001/scan.ply", std::ios::trunc) << "ply\nnot a header\n";
+  Mesh metres = ReadMesh(dir + "/seq/frame_00002/scan.ply");
+  metres.positions *= 0.001;
+  WriteMesh(dir + "/seq/frame_00002/scan.ply", metres);
+  const Outcome run = RunFacefit(Track(dir, dir + "/out"));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("frame 1 skipped"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("units of the previous"), std::string::npos) << run.output;
+  const nlohmann::json metrics =
+      nlohmann::json::parse(testing::ReadFile(dir + "/out/metrics.json"));
+  EXPECT_EQ(metrics.at("skipped"), 2);
+  EXPECT_EQ(metrics.at("frames").at(1).at("status"), "skipped");
+  EXPECT_NE(metrics.at("frames").at(1).at("error").get<std::string>().find("frame_00001"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(dir + "/out/frame_00001.obj"));
+  EXPECT_TRUE(fs::exists(dir + "/out/frame_00003.obj"));
+  // The glb holds every frame; a skipped one repeats the frame before it.
+  const MorphRig rig = ReadRigGlb(dir + "/out/sequence.glb");
+  ASSERT_EQ(rig.targets.size(), 4u);
+  EXPECT_EQ((rig.targets[1] - rig.targets[0]).cwiseAbs().maxCoeff(), 0.0);
+
+  const Outcome stopped = RunFacefit(Track(dir, dir + "/stop", "--stop_on_error"));
+  EXPECT_EQ(stopped.exit_code, 2) << stopped.output;
+  EXPECT_NE(stopped.output.find("frame_00001"), std::string::npos) << stopped.output;
+  EXPECT_FALSE(fs::exists(dir + "/stop/frame_00002.json"));
+  EXPECT_EQ(RunFacefit(Track(dir, dir + "/x", "--fps=0")).exit_code, 2);
+  EXPECT_EQ(RunFacefit(Track(dir, dir + "/x", "--track_iterations=0")).exit_code, 2);
+  const Outcome none = RunFacefit("track --template=" + dir + "/t.obj --frames=" + dir +
+                                  "/nothing --out_dir=" + dir + "/x");
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.output.find("--frames"), std::string::npos) << none.output;
+}
+
+}  // namespace
+}  // namespace facefit
