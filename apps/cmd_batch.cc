@@ -21,6 +21,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -309,17 +310,23 @@ std::map<std::string, std::string> Environment() {
   return env;
 }
 
-// Refuses a scan whose input lies inside the folder its outputs replace.
+// Refuses an input (a scan or the template) inside a folder D/<id> of this run, whose contents a
+// redone scan replaces.
 void CheckInputsOutsideOutputs(const BatchContext& context, const std::vector<BatchScan>& scans) {
-  for (const BatchScan& scan : scans) {
-    const fs::path input = fs::weakly_canonical(scan.input);
-    const fs::path dir = fs::weakly_canonical(ScanDir(context, scan));
-    const auto [end, unused] = std::mismatch(dir.begin(), dir.end(), input.begin(), input.end());
-    if (end == dir.end()) {
-      ThrowExpected(
-          scan.input,
-          "an input outside the output folder " + dir.string() + " (its contents are replaced)",
-          "an input inside it");
+  std::set<std::string> ids;
+  for (const BatchScan& scan : scans) ids.insert(scan.id);
+  const fs::path out = fs::weakly_canonical(context.out_dir);
+  std::vector<std::string> inputs = {context.template_path};
+  for (const BatchScan& scan : scans) inputs.push_back(scan.input);
+  for (const std::string& path : inputs) {
+    const fs::path input = fs::weakly_canonical(path);
+    const auto [end, inside] = std::mismatch(out.begin(), out.end(), input.begin(), input.end());
+    if (end != out.end() || inside == input.end()) continue;  // Not below D.
+    if (ids.count(inside->string()) > 0) {
+      ThrowExpected(path,
+                    "an input outside the output folder " + (out / *inside).string() +
+                        " (its contents are replaced)",
+                    "an input inside it");
     }
   }
 }

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -61,10 +63,41 @@ int ResumePoint(const std::string& dir, const std::vector<std::string>& frames, 
   return k;
 }
 
-void RemoveFrameOutputs(const std::string& dir) {
+std::set<fs::path> CanonicalPaths(const std::vector<std::string>& paths) {
+  std::set<fs::path> canonical;
+  for (const std::string& path : paths) canonical.insert(fs::weakly_canonical(path));
+  return canonical;
+}
+
+// Throws InputError when an output of the run would be one of the frames (inputs are never
+// overwritten).
+void CheckOutputsAreNotFrames(const std::string& out_dir, const std::set<fs::path>& frames,
+                              int count) {
+  std::vector<std::string> outputs = {(fs::path(out_dir) / "metrics.json").string(),
+                                      (fs::path(out_dir) / "sequence.glb").string()};
+  for (int k = 0; k < count; ++k) {
+    for (const char* extension : {"obj", "mtl", "json"}) {
+      outputs.push_back(FramePath(out_dir, k, extension));
+    }
+  }
+  for (const std::string& output : outputs) {
+    if (frames.count(fs::weakly_canonical(output)) > 0) {
+      ThrowExpected(output,
+                    "an output that is not one of the frames (inputs are never overwritten)",
+                    "a frame of --frames");
+    }
+  }
+}
+
+// Deletes an earlier run's frame outputs (frame_NNNNN.obj, .mtl, .json) in `dir`, never a frame.
+void RemoveFrameOutputs(const std::string& dir, const std::set<fs::path>& frames) {
+  static const std::regex output_name(R"(frame_\d{5}\.(obj|mtl|json))");
   for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
-    const std::string name = entry.path().filename().string();
-    if (entry.is_regular_file() && name.rfind("frame_", 0) == 0) fs::remove(entry.path());
+    if (entry.is_regular_file() &&
+        std::regex_match(entry.path().filename().string(), output_name) &&
+        frames.count(fs::weakly_canonical(entry.path())) == 0) {
+      fs::remove(entry.path());
+    }
   }
 }
 
@@ -134,13 +167,15 @@ std::string FramePath(const std::string& dir, int k, const char* extension) {
 TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& template_path,
                            const std::vector<std::string>& frames, const std::string& out_dir,
                            const TrackOptions& options) {
+  const std::set<fs::path> inputs = CanonicalPaths(frames);
+  CheckOutputsAreNotFrames(out_dir, inputs, static_cast<int>(frames.size()));
   MakeDirectories(out_dir);
   TrackState state;
   int start = 0;
   if (options.resume) {
     start = ResumePoint(out_dir, frames, &state);
   } else {
-    RemoveFrameOutputs(out_dir);
+    RemoveFrameOutputs(out_dir, inputs);
   }
   RemoveStrayTemporaries(out_dir);
   const double template_radius =

@@ -312,6 +312,14 @@ TEST(BatchCli, ScanWithoutAFaceIsSuspectAndBadRequestsAreExitTwo) {
     EXPECT_NE(outcome.output.find(c.expected), std::string::npos) << c.arguments << "\n"
                                                                   << outcome.output;
   }
+  // The template inside the folder of a scan the run would redo.
+  fs::create_directories(data + "/out2/s1-scan");
+  fs::copy_file(data + "/t.obj", data + "/out2/s1-scan/t.obj");
+  const Outcome template_inside =
+      RunFacefit("batch --template=" + data + "/out2/s1-scan/t.obj --inputs='" + data +
+                 "/scans/*/scan.ply' --out_dir=" + data + "/out2");
+  EXPECT_EQ(template_inside.exit_code, 2) << template_inside.output;
+  EXPECT_TRUE(fs::exists(data + "/out2/s1-scan/t.obj"));
   std::ofstream(data + "/bad_id.csv") << "id,input\n../up,scans/s1/scan.ply\n";
   const Outcome bad_id =
       RunFacefit("batch" + t + " --manifest=" + data + "/bad_id.csv --out_dir=" + data + "/x");

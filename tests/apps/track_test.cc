@@ -142,6 +142,16 @@ TEST(TrackCli, UnreadableAndMixedUnitFramesAreSkippedAndReported) {
   EXPECT_EQ(stopped.exit_code, 2) << stopped.output;
   EXPECT_NE(stopped.output.find("frame_00001"), std::string::npos) << stopped.output;
   EXPECT_FALSE(fs::exists(dir + "/stop/frame_00002.json"));
+  // Frames named like the outputs, in the output folder: refused, and left as they were.
+  fs::create_directories(dir + "/inplace");
+  WriteMesh(dir + "/inplace/frame_00000.obj", ReadMesh(dir + "/seq/frame_00000/scan.ply"));
+  WriteMesh(dir + "/inplace/frame_00001.obj", ReadMesh(dir + "/seq/frame_00003/scan.ply"));
+  const std::string before = testing::ReadFile(dir + "/inplace/frame_00001.obj");
+  const Outcome inplace = RunFacefit("track --template=" + dir + "/t.obj --frames=" + dir +
+                                     "/inplace --out_dir=" + dir + "/inplace");
+  EXPECT_EQ(inplace.exit_code, 2) << inplace.output;
+  EXPECT_NE(inplace.output.find("never overwritten"), std::string::npos) << inplace.output;
+  EXPECT_EQ(testing::ReadFile(dir + "/inplace/frame_00001.obj"), before);
   EXPECT_EQ(RunFacefit(Track(dir, dir + "/x", "--fps=0")).exit_code, 2);
   EXPECT_EQ(RunFacefit(Track(dir, dir + "/x", "--track_iterations=0")).exit_code, 2);
   const Outcome none = RunFacefit("track --template=" + dir + "/t.obj --frames=" + dir +
