@@ -204,10 +204,12 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
       }
       FitResult fit;
       Sim3 pose;
+      nlohmann::json verdict;
       if (!state.started) {
         ScanFit result = AlignAndFitScan(template_mesh, scan, options.first);
         pose = result.align.scan_from_template;
         record["alignment"] = result.alignment;
+        verdict = result.verdict;  // As `fit` judges it, the alignment's warning included.
         fit = std::move(result.run.fit);
         record["temporal"] = {{"start", "full alignment and fit"}};
       } else {
@@ -231,16 +233,17 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
                               {"rigid_rotation_deg", turn.angle() * 180.0 / M_PI},
                               {"rigid_translation", motion.translation.norm()},
                               {"shell_iterations", options.next.schedule.iterations_per_stage}};
+        verdict = VerdictToJson(JudgeFit(template_mesh, judged, pose, fit, "", verdict_options),
+                                verdict_options);
       }
-      const FitVerdict verdict = JudgeFit(template_mesh, judged, pose, fit, "", verdict_options);
       WriteMesh(FramePath(out_dir, k, "obj"), fit.fitted);
       state.started = true;
       state.pose = pose;
       state.positions = fit.fitted.positions;
       state.diagonal = diagonal;
       state.system = fit.shell_system;
-      record["status"] = verdict.ok ? "ok" : "suspect";
-      record["verdict"] = VerdictToJson(verdict, verdict_options);
+      record["status"] = verdict.at("status");
+      record["verdict"] = verdict;
       record["rms"] = fit.rms;
       record["accepted_fraction"] = fit.accepted_fraction;
       record["scan_from_template"] = Sim3ToJson(pose);
