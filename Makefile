@@ -7,10 +7,14 @@ SANITIZE_OPT ?= -O1 -g1 -DNDEBUG
 JOBS ?= $(shell nproc)
 DEMO_DIR ?= demo_out
 
-.PHONY: deps configure build test demo bench test-sanitize clean
+.PHONY: deps test-deps configure build test demo bench test-sanitize clean
 
 deps:
 	@bash scripts/install_deps.sh
+
+# The tests also need a browser (chromium) for the 3D view.
+test-deps:
+	@FACEFIT_WITH_BROWSER=1 bash scripts/install_deps.sh
 
 configure: deps
 	@cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release > /dev/null
@@ -18,7 +22,7 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
-test: build
+test: test-deps build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
 demo: build
@@ -27,7 +31,7 @@ demo: build
 bench: build
 	@bash scripts/bench.sh $(BUILD_DIR)
 
-test-sanitize: deps
+test-sanitize: test-deps
 	@cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$(SANITIZE_OPT)" -DFACEFIT_SANITIZE=ON > /dev/null
 	@cmake --build $(SANITIZE_DIR) -j $(JOBS)

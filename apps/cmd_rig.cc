@@ -15,6 +15,7 @@
 #include "apps/command.h"
 #include "apps/flags_common.h"
 #include "apps/flags_fit.h"
+#include "apps/flags_report.h"
 #include "apps/flags_sicp.h"
 #include "apps/flags_texture.h"
 #include "apps/flags_transfer.h"
@@ -58,6 +59,9 @@ int RunRig(const std::vector<std::string>& positional) {
     MeshFormatOf(FLAGS_out_mesh);
     CheckOutputFolderExists(FLAGS_out_mesh);
   }
+  const std::string run_dir = FLAGS_report ? ReportRunDir(FLAGS_out_dir, FLAGS_out) : "";
+  if (FLAGS_report) CheckRunDirOutputs(run_dir, inputs);
+  const ReportOptions report_options = ReportOptionsFromFlags();
   const DeformationTransferOptions transfer_options = TransferOptionsFromFlags();
   const double metres_per_unit = RigMetresPerUnitFromFlags();
   const ShellFitOptions fit_options = ShellFitOptionsFromFlags();
@@ -96,7 +100,7 @@ int RunRig(const std::vector<std::string>& positional) {
   const FitResult& fit = run.fit;
   std::printf("fit: %d iterations, %.3f s, rms %.4g, %.1f%% paired\n", fit.iterations, fit.seconds,
               fit.rms, 100.0 * fit.accepted_fraction);
-  VerdictJson(template_mesh, align, fit, /*print=*/true);
+  const nlohmann::json verdict = VerdictJson(template_mesh, align, fit, /*print=*/true);
 
   const TransferRun transfer = TransferExpressions(template_mesh, set, fit.fitted, transfer_options);
   PrintTransferRun(transfer, static_cast<int>(set.shapes.size()), fit.fitted.num_vertices());
@@ -113,6 +117,12 @@ int RunRig(const std::vector<std::string>& positional) {
     std::printf(", %s", FLAGS_out_mesh.c_str());
   }
   std::printf("\n");
+  if (FLAGS_report) {
+    // The report finds the rig through --out in flags.txt and gives it a slider per target.
+    const RunSummary summary = WriteRunWithReport(run_dir, template_mesh, scan, align, &fit,
+                                                  verdict, SetFlags(), report_options);
+    std::printf("%s", FormatRunSummary(summary).c_str());
+  }
   return 0;
 }
 
@@ -121,9 +131,9 @@ int RunRig(const std::vector<std::string>& positional) {
 FACEFIT_REGISTER_COMMAND(
     "rig", "A personal blendshape rig (.glb) from one neutral scan: fit, then transfer",
     "--template=T.obj --scan=S.ply --expressions=DIR --out=R.glb [--out_mesh=F.obj] "
-    "[--rig_unit=mm] [--texture_dir=D] [fit flags]",
+    "[--rig_unit=mm] [--texture_dir=D] [--report [--out_dir=D]] [fit flags]",
     {"cmd_rig.cc", "flags_transfer.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc",
-     "flags_texture.cc", "template", "scan", "out_mesh"},
+     "flags_texture.cc", "flags_report.cc", "template", "scan", "out_mesh", "out_dir"},
     RunRig);
 
 }  // namespace facefit::app

@@ -7,6 +7,7 @@
 
 #include "apps/command.h"
 #include "apps/flags_common.h"
+#include "apps/flags_report.h"
 #include "apps/flags_track.h"
 #include "apps/track.h"
 #include "facefit/io/read_mesh.h"
@@ -35,6 +36,8 @@ int RunTrack(const std::vector<std::string>& positional) {
   TrackOptions options = TrackOptionsFromFlags();
   options.resume = FLAGS_resume;
   options.stop_on_error = FLAGS_stop_on_error;
+  options.report = FLAGS_report;
+  options.report_options = ReportOptionsFromFlags();
   const std::vector<std::string> frames = ListFrames(FLAGS_frames);
   if (frames.empty()) {
     ThrowExpected("--frames", "a folder or pattern with mesh files",
@@ -50,10 +53,11 @@ int RunTrack(const std::vector<std::string>& positional) {
 FACEFIT_REGISTER_COMMAND(
     "track", "Track a 4D scan sequence: one mesh per frame in template topology, and a .glb",
     "--template=T.obj --frames=DIR_OR_'GLOB' --out_dir=D [--fps=25] [--resume] "
-    "[--stop_on_error] [--track_iterations=5] [--track_rigid_iterations=10] [--rig_unit=mm] "
+    "[--stop_on_error] [--report] [--track_iterations=5] [--track_rigid_iterations=10] "
+    "[--rig_unit=mm] "
     "[--flagfile=configs/NAME.flags]",
-    {"cmd_track.cc", "flags_track.cc", "flags_fit.cc", "flags_sicp.cc", "flags_loss.cc", "rig_unit",
-     "fps", "template", "out_dir"},
+    {"cmd_track.cc", "flags_track.cc", "flags_report.cc", "flags_fit.cc", "flags_sicp.cc",
+     "flags_loss.cc", "rig_unit", "fps", "template", "out_dir"},
     RunTrack);
 
 }  // namespace facefit::app

@@ -3,9 +3,11 @@
 
 #include "facefit/util/errors.h"
 
-DEFINE_bool(report, false,
-            "align and fit: also write the run directory (--out_dir, else the folder of the "
-            "output) with its pictures and report/index.html. demo always writes it.");
+DEFINE_bool(
+    report, false,
+    "align and fit: also write the run directory (--out_dir, else the folder of the "
+    "output) with its pictures, report/index.html and report/viewer.html; track: "
+    "D/report/ with the per-frame plots and the sequence's 3D view. demo always writes it.");
 DEFINE_string(report_title, "facefit run", "Heading of the report page (any text).");
 DEFINE_string(report_colormap, "turbo",
               "Colour map of distance and error pictures. Options are: turbo|viridis|coolwarm.");
@@ -21,6 +23,12 @@ DEFINE_double(report_overlay_opacity, 1.0,
               "Opacity of the template in template-over-scan overlays, (0, 1]: 1 = one z-buffer "
               "(blue where the template is in front, grey where the scan is), below 1 = a "
               "translucent template.");
+DEFINE_bool(report_viewer, true,
+            "Also write report/viewer.html, the interactive 3D view of the run (scan, aligned "
+            "template, fit coloured by distance, rejected vertices, rig, sequence).");
+DEFINE_int32(report_viewer_triangles, 300000,
+             "Display budget of the 3D view per mesh (>= 1000): larger scans are decimated for "
+             "display, with a note in the page.");
 DEFINE_int32(report_supersample, 2,
              "Anti-aliasing: samples per pixel along each axis (1..8; 1 = none).");
 
@@ -36,6 +44,8 @@ ReportOptions ReportOptionsFromFlags() {
   options.pictures.height = FLAGS_report_image_height;
   options.pictures.supersample = FLAGS_report_supersample;
   options.pictures.overlay_template_opacity = FLAGS_report_overlay_opacity;
+  options.viewer = FLAGS_report_viewer;
+  options.viewer_options.max_triangles = FLAGS_report_viewer_triangles;
   try {
     options.Check();
   } catch (const InputError& error) {

@@ -14,6 +14,8 @@ DECLARE_int32(report_image_width);
 DECLARE_int32(report_image_height);
 DECLARE_int32(report_supersample);
 DECLARE_double(report_overlay_opacity);
+DECLARE_bool(report_viewer);
+DECLARE_int32(report_viewer_triangles);
 
 namespace facefit::app {
 

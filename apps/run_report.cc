@@ -68,7 +68,7 @@ std::string ReportRunDir(const std::string& out_dir, const std::string& output) 
 
 void CheckRunDirOutputs(const std::string& run_dir, const std::vector<std::string>& inputs) {
   for (const char* name : {"template.obj", "aligned.obj", "fitted.obj", "align.json", "fit.json",
-                           "flags.txt", "figures.json"}) {
+                           "flags.txt", "figures.json", "pair_status.txt"}) {
     CheckOutputIsNotInput((std::filesystem::path(run_dir) / name).string(), inputs);
   }
 }

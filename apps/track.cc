@@ -20,6 +20,8 @@
 #include "facefit/io/transform_json.h"
 #include "facefit/mesh/normals.h"
 #include "facefit/pipeline/verdict.h"
+#include "facefit/render/plot.h"
+#include "facefit/render/viewer.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
 #include "facefit/util/natural_order.h"
@@ -137,6 +139,118 @@ Sim3 RigidUpdate(const Points& previous, const Triangles& triangles, const Surfa
     if (turn * size + step.translation.norm() < 1e-6 * size) break;  // Converged.
   }
   return motion;
+}
+
+// out_dir/report/: index.html (per-frame RMS and accepted fraction, the frame table) and
+// viewer.html (the tracked face, `sequence`'s targets, playing over the first fitted frame's scan).
+void WriteTrackReport(const std::string& out_dir, const std::vector<std::string>& frames,
+                      const nlohmann::json& metrics, const MorphRig& sequence,
+                      const ReportOptions& options) {
+  const fs::path report_dir = fs::path(out_dir) / "report";
+  MakeDirectories(report_dir.string());
+  int first = -1;
+  PlotSeries rms, accepted;
+  rms.label = "RMS of accepted pairs";
+  accepted.label = "accepted fraction";
+  std::string rows;
+  char cell[256];
+  for (int k = 0; k < static_cast<int>(frames.size()); ++k) {
+    const nlohmann::json& record = metrics["frames"][k];
+    const std::string status = record.at("status").get<std::string>();
+    std::string detail;
+    if (status == "skipped") {
+      detail = "<td colspan=\"2\">" + HtmlEscape(record.value("error", "")) + "</td>";
+    } else {
+      if (first < 0) first = k;
+      rms.x.push_back(k);
+      rms.y.push_back(record.at("rms").get<double>());
+      accepted.x.push_back(k);
+      accepted.y.push_back(record.at("accepted_fraction").get<double>());
+      std::snprintf(cell, sizeof(cell), "<td>%.4g</td><td>%.1f %%</td>", rms.y.back(),
+                    100.0 * accepted.y.back());
+      detail = cell;
+    }
+    std::snprintf(cell, sizeof(cell), "<td>%.3f</td>", record.at("seconds").get<double>());
+    rows += "<tr><td>" + std::to_string(k) + "</td><td>" + HtmlEscape(frames[k]) + "</td><td>" +
+            HtmlEscape(status) + "</td>" + detail + cell + "</tr>\n";
+  }
+  CHECK_GE(first, 0) << "a track report needs a fitted frame";
+  PlotOptions plot;
+  plot.x_label = "frame";
+  plot.integer_x = true;
+  plot.title = "RMS of the accepted pairs per frame";
+  plot.y_label = "RMS (scan units)";
+  WritePng((report_dir / "track_rms.png").string(), PlotImage({rms}, plot));
+  WriteFileAtomically((report_dir / "track_rms.svg").string(), PlotSvg({rms}, plot));
+  plot.title = "Accepted fraction of the template's vertices per frame";
+  plot.y_label = "accepted fraction";
+  WritePng((report_dir / "track_accepted.png").string(), PlotImage({accepted}, plot));
+
+  std::string viewer_line;
+  if (options.viewer && ViewerBuilt()) {
+    const Sim3 pose = Sim3FromJson(metrics["frames"][first].at("scan_from_template"),
+                                   FramePath(out_dir, first, "json"));
+    const ViewFrame view_frame = options.template_frame.Rotated(pose.rotation);
+    ViewerScene scene;
+    scene.title = options.title;
+    scene.views = ReportViewerCameras(sequence.base.positions, view_frame, options.pictures);
+    ViewerLayer scan;
+    scan.id = "scan";
+    scan.name = "Scan of frame " + std::to_string(first);
+    scan.visible = false;
+    scan.color = options.pictures.scan_color;
+    scan.mesh = ReadMesh(frames[first]);
+    scan.kind =
+        scan.mesh.num_triangles() > 0 ? ViewerLayer::Kind::kMesh : ViewerLayer::Kind::kPoints;
+    scan.mesh.uvs.resize(0, 2);
+    scan.mesh.uv_triangles.resize(0, 3);
+    scene.layers.push_back(std::move(scan));
+    ViewerLayer tracked;
+    tracked.id = "tracked";
+    tracked.name = "Tracked face";
+    tracked.color = options.pictures.template_color;
+    tracked.mesh = sequence.base;
+    tracked.mesh.colors.resize(0, 3);
+    tracked.frames = sequence.targets;
+    tracked.frame_labels = sequence.target_names;
+    tracked.fps = sequence.animation_fps;
+    scene.layers.push_back(std::move(tracked));
+    scene.notes.push_back("Skipped frames hold the last fitted pose; the scan shown is frame " +
+                          std::to_string(first) + "'s.");
+    WriteViewerHtml((report_dir / "viewer.html").string(), scene, options.viewer_options);
+    std::snprintf(cell, sizeof(cell), "%g", sequence.animation_fps);
+    viewer_line = std::string(
+                      "<p><a href=\"viewer.html\"><b>Interactive 3D view</b></a>: the tracked face "
+                      "playing at ") +
+                  cell + " frames/s, with a frame slider.</p>\n";
+  } else if (options.viewer) {
+    viewer_line = "<p>No 3D view: " + HtmlEscape(ViewerBuildNote()) + ".</p>\n";
+  }
+  std::snprintf(cell, sizeof(cell), "%d frames: %d fitted (%d suspect), %d skipped; %.2f frames/s.",
+                static_cast<int>(frames.size()), metrics.at("fitted").get<int>(),
+                metrics.at("suspect").get<int>(), metrics.at("skipped").get<int>(),
+                metrics.at("frames_per_second").get<double>());
+  const std::string html =
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
+      HtmlEscape(options.title) +
+      "</"
+      "title>\n<style>body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:"
+      "collapse}"
+      "th,td{border:1px solid #ddd;padding:3px "
+      "8px;text-align:left;font-size:0.92em}th{background:#f4f4f4}"
+      "img{max-width:100%}</style>\n</head>\n<body>\n<h1>" +
+      HtmlEscape(options.title) + "</h1>\n<p>" + cell +
+      " Frames and their records: <code>../frame_NNNNN.obj</code>, "
+      "<code>../frame_NNNNN.json</code>, "
+      "<code>../metrics.json</code>, <code>../sequence.glb</code>.</p>\n" +
+      viewer_line +
+      "<p><img src=\"track_rms.png\" alt=\"RMS per frame\"> <img src=\"track_accepted.png\" "
+      "alt=\"accepted "
+      "fraction per frame\"> <a "
+      "href=\"track_rms.svg\">SVG</a></p>\n<table>\n<tr><th>frame</th><th>source</th>"
+      "<th>status</th><th>RMS</th><th>accepted</th><th>seconds</th></tr>\n" +
+      rows + "</table>\n</body>\n</html>\n";
+  WriteFileAtomically((report_dir / "index.html").string(), html);
 }
 
 }  // namespace
@@ -320,12 +434,14 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
   if (fitted > 0) {
     rig.base.normals.resize(0, 3);
     WriteRigGlb((fs::path(out_dir) / "sequence.glb").string(), rig);
+    if (options.report) WriteTrackReport(out_dir, frames, metrics, rig, options.report_options);
   }
   std::printf(
       "facefit track: %d frames fitted (%d suspect), %d skipped, %.2f frames/s; wrote "
-      "%s/frame_*.obj, metrics.json%s\n",
+      "%s/frame_*.obj, metrics.json%s%s\n",
       fitted, suspect, skipped, frames.size() / std::max(seconds, 1e-9), out_dir.c_str(),
-      fitted > 0 ? ", sequence.glb" : "");
+      fitted > 0 ? ", sequence.glb" : "",
+      fitted > 0 && options.report ? ", report/index.html" : "");
   if (fitted == 0) {
     ThrowExpected("the frames", "at least one that could be fitted",
                   "none (metrics.json says why)");

@@ -8,13 +8,15 @@
 //
 // Outputs in `out_dir`: frame_NNNNN.obj (template topology; frame and units of the frame) and
 // frame_NNNNN.json per frame (written as each frame ends, so a run can resume), metrics.json (all
-// frames) and sequence.glb (the first fit with one morph target per frame, animated at fps).
+// frames) and sequence.glb (the first fit with one morph target per frame, animated at fps);
+// with TrackOptions::report, report/index.html and report/viewer.html.
 
 #include <string>
 #include <vector>
 
 #include "apps/scan_fit.h"
 #include "facefit/mesh/mesh.h"
+#include "facefit/render/report.h"
 
 namespace facefit::app {
 
@@ -30,6 +32,10 @@ struct TrackOptions {
   double metres_per_unit = 0.001;  // The glb's scale.
   bool resume = false;             // Continue after the last complete frame in out_dir.
   bool stop_on_error = false;      // A frame that cannot be fitted ends the run (InputError).
+  // Also write out_dir/report/: index.html (per-frame RMS, accepted fraction and times, the
+  // frame table) and viewer.html (the tracked face playing at fps, over the first frame's scan).
+  bool report = false;
+  ReportOptions report_options;
 };
 
 // The frames named by `spec`: every mesh file of a folder, or the mesh files a pattern matches;

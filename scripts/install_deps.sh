@@ -9,6 +9,10 @@ packages=(cmake make g++ pkg-config libceres-dev libeigen3-dev libgoogle-glog-de
 if [[ "${FACEFIT_WITH_CLANG:-0}" == 1 ]]; then
   packages+=(clang libclang-rt-14-dev)
 fi
+# The tests open the report's 3D view in a real browser (make test sets it; facefit never needs it).
+if [[ "${FACEFIT_WITH_BROWSER:-0}" == 1 ]]; then
+  packages+=(chromium)
+fi
 
 # Node runs the npm test tooling below; Debian's nodejs and npm only when the machine has none.
 if ! command -v node > /dev/null || ! command -v npm > /dev/null; then
@@ -29,17 +33,21 @@ if [[ ${#missing[@]} -gt 0 ]]; then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# Test tooling from npm, pinned by tests/tools/package-lock.json (the Khronos glTF validator). The C++ build
-# never needs it: where the registry is unreachable the tests that use it say why they did not
-# run (and fail instead under FACEFIT_REQUIRE_NODE_TOOLS=1, as CI sets). `npm ci` reruns only when
-# the lock file is newer than node_modules' copy of it.
-tools="$(cd "$(dirname "$0")/.." && pwd)/tests/tools"
-if [[ -f "$tools/package-lock.json" ]]; then
-  installed="$tools/node_modules/.package-lock.json"
-  if [[ ! -f "$installed" || "$tools/package-lock.json" -nt "$installed" ]]; then
-    echo "install_deps: npm ci in tests/tools (test tooling)"
-    if ! (cd "$tools" && npm ci --no-audit --no-fund --loglevel=error); then
-      echo "install_deps: npm ci failed; the glTF validator tests will report that they did not run"
+# From npm, each folder pinned by its package-lock.json: src/viewer (three.js and esbuild, which
+# bundle the report's 3D view at build time) and tests/tools (the Khronos glTF validator and
+# playwright-core, which drives chromium in the viewer tests). Where the registry is unreachable
+# facefit still builds, without the 3D view, and the tests that need these say why they did not
+# run (and fail instead under FACEFIT_REQUIRE_NODE_TOOLS=1, as CI sets). `npm ci` reruns only
+# when the lock file is newer than node_modules' copy of it.
+root="$(cd "$(dirname "$0")/.." && pwd)"
+for folder in "$root/src/viewer" "$root/tests/tools"; do
+  if [[ -f "$folder/package-lock.json" ]]; then
+    installed="$folder/node_modules/.package-lock.json"
+    if [[ ! -f "$installed" || "$folder/package-lock.json" -nt "$installed" ]]; then
+      echo "install_deps: npm ci in ${folder#"$root"/}"
+      if ! (cd "$folder" && npm ci --no-audit --no-fund --loglevel=error); then
+        echo "install_deps: npm ci failed in ${folder#"$root"/}; building and testing without it"
+      fi
     fi
   fi
-fi
+done

@@ -39,5 +39,10 @@ foreach(src ${test_srcs})
   if(dir_key STREQUAL "apps")
     add_dependencies(${name} facefit)  # Command-line tests run the built executable.
   endif()
-  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
+  if(name STREQUAL "apps_viewer_browser_test")
+    # Alone: they measure the page's time to interactive, which other tests' load would inflate.
+    gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
+  endif()
 endforeach()

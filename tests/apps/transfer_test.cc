@@ -11,8 +11,10 @@
 #include "facefit/geometry/sim3.h"
 #include "facefit/io/gltf.h"
 #include "facefit/io/read_mesh.h"
+#include "facefit/render/viewer.h"
 #include "support/gltf_validator.h"
 #include "support/test_data.h"
+#include "support/viewer_check.h"
 
 namespace facefit {
 namespace {
@@ -131,6 +133,36 @@ TEST(RigCli, FitsTransfersAndWritesAValidRigThatTransferAgreesWith) {
     EXPECT_LT(MaxError(rig.targets[k], result.positions), kFloatExact * Diagonal(fitted.positions));
   }
   FACEFIT_EXPECT_VALID_GLTF(c.dir + "/rig.glb");
+  fs::remove_all(c.dir);
+}
+
+// --report: the run directory and report of the fit, whose 3D view has the rig with one slider
+// per target (found through --out in flags.txt).
+TEST(RigCli, ReportShowsTheRigWithASliderPerTarget) {
+  const RigCase c = WriteRigCase(/*with_scan=*/true);
+  std::string out;
+  ASSERT_EQ(RunCommand(FacefitBinary() + " rig --template=" + c.neutral + " --scan=" + c.scan +
+                           " --expressions=" + c.expressions + " --out=" + c.dir +
+                           "/my_rig.glb --report --out_dir=" + c.dir +
+                           "/run --stages=2 --iterations_per_stage=3 --report_supersample=1",
+                       &out),
+            0)
+      << out;
+  EXPECT_TRUE(fs::is_regular_file(c.dir + "/run/report/index.html")) << out;
+  EXPECT_TRUE(fs::is_regular_file(c.dir + "/run/fitted.obj"));
+  if (!ViewerBuilt())
+    FACEFIT_SKIP_WITHOUT_NODE_TOOL("the viewer is not built: " + ViewerBuildNote());
+  const nlohmann::json scene = testing::ReadViewerScene(c.dir + "/run/report/viewer.html");
+  ASSERT_TRUE(scene.is_object()) << out;
+  const nlohmann::json* rig = nullptr;
+  for (const nlohmann::json& layer : scene["layers"]) {
+    if (layer["id"] == "rig") rig = &layer;
+  }
+  ASSERT_NE(rig, nullptr) << scene["layers"].size();
+  ASSERT_EQ((*rig)["morphs"].size(), 2u);
+  EXPECT_EQ((*rig)["morphs"][0]["name"], "jaw");
+  EXPECT_EQ((*rig)["morphs"][1]["name"], "puff");
+  EXPECT_TRUE(rig->contains("texture"));  // The atlas through the template's UVs.
   fs::remove_all(c.dir);
 }
 

@@ -14,7 +14,9 @@
 #include "facefit/io/transform_json.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "support/node_tools.h"
 #include "support/test_data.h"
+#include "support/viewer_check.h"
 
 namespace facefit {
 namespace {
@@ -255,6 +257,55 @@ TEST(Report, AnEmptyRunDirectoryStillGivesAPage) {
   for (const std::string& link : Links(ReadText(summary.report_path))) {
     EXPECT_TRUE(fs::is_regular_file(fs::path(dir) / "report" / link)) << link;
   }
+}
+
+TEST(Report, ViewerShowsScanAlignedFitColouredByDistanceAndTheRejectedVertices) {
+  if (!ViewerBuilt())
+    FACEFIT_SKIP_WITHOUT_NODE_TOOL("the viewer is not built: " + ViewerBuildNote());
+  const SyntheticRun run = MakeRun("report-viewer");
+  const int n = ReadMesh(run.dir + "/fitted.obj").num_vertices();
+  std::string status;
+  for (int v = 0; v < n; ++v)
+    status += v % 10 == 0 ? "distance\n" : v % 10 == 1 ? "scan_boundary\n" : "accepted\n";
+  WriteFileAtomically(run.dir + "/pair_status.txt", status);
+  const RunSummary summary = WriteRunReport(run.dir, SmallPictures());
+  ASSERT_EQ(summary.viewer_path, run.dir + "/report/viewer.html");
+  EXPECT_NE(ReadText(summary.report_path).find("href=\"viewer.html\""), std::string::npos);
+  const nlohmann::json scene = testing::ReadViewerScene(summary.viewer_path);
+  std::vector<std::string> ids;
+  for (const nlohmann::json& layer : scene["layers"]) ids.push_back(layer["id"]);
+  EXPECT_EQ(ids, (std::vector<std::string>{"scan", "aligned", "fitted", "rejected"}));
+  // The scan's colours come along; the aligned template is hidden under the fit.
+  EXPECT_TRUE(scene["layers"][0].contains("colors"));
+  EXPECT_EQ(scene["layers"][1]["visible"], false);
+  EXPECT_TRUE(scene["layers"][2].contains("colors"));
+  EXPECT_EQ(scene["colorbar"]["layer"], "fitted");
+  EXPECT_TRUE(fs::is_regular_file(fs::path(run.dir) / "report" /
+                                  scene["colorbar"]["image"].get<std::string>()));
+  // Every fifth vertex rejected, for two reasons.
+  EXPECT_NE(scene["layers"][3]["name"].get<std::string>().find(
+                std::to_string((n + 9) / 10 + (n + 8) / 10)),
+            std::string::npos)
+      << scene["layers"][3]["name"];
+  EXPECT_EQ(scene["views"].size(), 3u);
+
+  // A bad status line names the file and line.
+  status.replace(status.find("accepted"), 8, "maybe");
+  WriteFileAtomically(run.dir + "/pair_status.txt", status);
+  try {
+    WriteRunReport(run.dir, SmallPictures());
+    ADD_FAILURE() << "a bad pair_status.txt was accepted";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("pair_status.txt:3"), std::string::npos)
+        << error.what();
+  }
+  // --report_viewer=false leaves it out.
+  fs::remove(run.dir + "/pair_status.txt");
+  fs::remove(run.dir + "/report/viewer.html");
+  ReportOptions options = SmallPictures();
+  options.viewer = false;
+  EXPECT_TRUE(WriteRunReport(run.dir, options).viewer_path.empty());
+  EXPECT_FALSE(fs::exists(run.dir + "/report/viewer.html"));
 }
 
 }  // namespace

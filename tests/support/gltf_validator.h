@@ -3,6 +3,8 @@
 // scripts/install_deps.sh with `npm ci`), run under Node on a file the test wrote.
 #include <string>
 
+#include "support/node_tools.h"
+
 namespace facefit::testing {
 
 struct GltfValidation {
@@ -19,15 +21,11 @@ GltfValidation ValidateGltf(const std::string& path);
 
 // Validates `path`, expecting 0 errors. When Node or the validator is missing the test is skipped
 // with the reason, unless FACEFIT_REQUIRE_NODE_TOOLS=1 (CI sets it), which makes it fail.
-#define FACEFIT_EXPECT_VALID_GLTF(path)                                                     \
-  do {                                                                                      \
+#define FACEFIT_EXPECT_VALID_GLTF(path)                                                           \
+  do {                                                                                            \
     const ::facefit::testing::GltfValidation validation = ::facefit::testing::ValidateGltf(path); \
-    if (!validation.ran) {                                                                  \
-      const char* require = std::getenv("FACEFIT_REQUIRE_NODE_TOOLS");                      \
-      if (require != nullptr && std::string(require) == "1") {                              \
-        FAIL() << "the glTF validator did not run: " << validation.why_not;                 \
-      }                                                                                     \
-      GTEST_SKIP() << "the glTF validator did not run: " << validation.why_not;             \
-    }                                                                                       \
-    EXPECT_EQ(validation.errors, 0) << validation.report;                                   \
+    if (!validation.ran) {                                                                        \
+      FACEFIT_SKIP_WITHOUT_NODE_TOOL("the glTF validator did not run: " + validation.why_not);    \
+    }                                                                                             \
+    EXPECT_EQ(validation.errors, 0) << validation.report;                                         \
   } while (0)

@@ -38,6 +38,36 @@ void PairOptions::Check() const {
   }
 }
 
+std::string PairStatusName(PairStatus status) {
+  switch (status) {
+    case PairStatus::kAccepted:
+      return "accepted";
+    case PairStatus::kNormalAngle:
+      return "normal_angle";
+    case PairStatus::kScanBoundary:
+      return "scan_boundary";
+    case PairStatus::kTemplateBoundary:
+      return "template_boundary";
+    case PairStatus::kDistance:
+      return "distance";
+    case PairStatus::kTrimmed:
+      return "trimmed";
+  }
+  return "accepted";
+}
+
+bool ParsePairStatus(const std::string& name, PairStatus* status) {
+  for (PairStatus candidate :
+       {PairStatus::kAccepted, PairStatus::kNormalAngle, PairStatus::kScanBoundary,
+        PairStatus::kTemplateBoundary, PairStatus::kDistance, PairStatus::kTrimmed}) {
+    if (PairStatusName(candidate) == name) {
+      *status = candidate;
+      return true;
+    }
+  }
+  return false;
+}
+
 int Pairs::NumAccepted() const { return static_cast<int>((weight.array() > 0.0).count()); }
 
 double Pairs::AcceptedRms() const {

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "facefit/geometry/closest_point.h"
@@ -41,6 +42,11 @@ enum class PairStatus : std::uint8_t {
   kDistance,
   kTrimmed,
 };
+
+// "accepted", "normal_angle", "scan_boundary", "template_boundary", "distance", "trimmed".
+std::string PairStatusName(PairStatus status);
+// The status named `name`; false for any other text.
+bool ParsePairStatus(const std::string& name, PairStatus* status);
 
 // One entry per query point (rejected pairs stay, with weight 0), so index i is query i.
 struct Pairs {

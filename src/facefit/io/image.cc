@@ -193,18 +193,37 @@ bool ReadImageInfo(const std::string& path, int* width, int* height, int* channe
   }
 }
 
+namespace {
+
+// stb's write callback: appends to the std::vector<std::uint8_t> behind `context`.
+void AppendBytes(void* context, void* data, int size) {
+  auto* out = static_cast<std::vector<std::uint8_t>*>(context);
+  const auto* begin = static_cast<const std::uint8_t*>(data);
+  out->insert(out->end(), begin, begin + size);
+}
+
+}  // namespace
+
 std::vector<std::uint8_t> EncodePng(const Image& image) {
   CHECK(!image.empty());
   CHECK_EQ(image.pixels.size(), static_cast<size_t>(image.width) * image.height * image.channels);
   std::vector<std::uint8_t> bytes;
-  auto append = [](void* context, void* data, int size) {
-    auto* out = static_cast<std::vector<std::uint8_t>*>(context);
-    const auto* begin = static_cast<const std::uint8_t*>(data);
-    out->insert(out->end(), begin, begin + size);
-  };
-  const int ok = stbi_write_png_to_func(append, &bytes, image.width, image.height, image.channels,
-                                        image.pixels.data(), image.width * image.channels);
+  const int ok =
+      stbi_write_png_to_func(AppendBytes, &bytes, image.width, image.height, image.channels,
+                             image.pixels.data(), image.width * image.channels);
   CHECK(ok) << "stb failed to encode a PNG";
+  return bytes;
+}
+
+std::vector<std::uint8_t> EncodeJpeg(const Image& image, int quality) {
+  CHECK(!image.empty());
+  CHECK(quality >= 1 && quality <= 100) << quality;
+  CHECK_EQ(image.pixels.size(), static_cast<size_t>(image.width) * image.height * image.channels);
+  std::vector<std::uint8_t> bytes;
+  // stb's JPEG writer takes 1 to 4 channels and ignores alpha.
+  const int ok = stbi_write_jpg_to_func(AppendBytes, &bytes, image.width, image.height,
+                                        image.channels, image.pixels.data(), quality);
+  CHECK(ok) << "stb failed to encode a JPEG";
   return bytes;
 }
 

@@ -42,4 +42,8 @@ void WritePng(const std::string& path, const Image& image);
 // PNG bytes in memory (for embedding or tests).
 std::vector<std::uint8_t> EncodePng(const Image& image);
 
+// JPEG bytes in memory at `quality` (1..100), for photos embedded in a page (the 3D view's
+// textures), where PNG would be several times larger. Alpha is dropped.
+std::vector<std::uint8_t> EncodeJpeg(const Image& image, int quality);
+
 }  // namespace facefit

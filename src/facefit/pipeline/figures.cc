@@ -106,6 +106,9 @@ void WriteFitRun(const std::string& run_dir, const FitResult& result, const nloh
   if (!verdict.is_null()) fit_json["verdict"] = verdict;
   WriteFileAtomically((fs::path(run_dir) / "fit.json").string(), fit_json.dump(2) + "\n");
   WriteMesh((fs::path(run_dir) / "fitted.obj").string(), result.fitted);
+  std::string status;
+  for (PairStatus pair : result.status) status += PairStatusName(pair) + "\n";
+  WriteFileAtomically((fs::path(run_dir) / "pair_status.txt").string(), status);
   for (const StageReport& stage : result.stages) {
     if (stage.positions.rows() != result.fitted.num_vertices()) continue;
     MakeDirectories((fs::path(run_dir) / "stages").string());

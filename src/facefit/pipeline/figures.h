@@ -41,7 +41,8 @@ nlohmann::json FitResultToJson(const FitResult& result);
 // report recomputes them).
 void WriteAlignRun(const std::string& run_dir, const Mesh& template_mesh, const AlignResult& result);
 
-// D/fit.json (with `verdict` under "verdict" unless it is null), D/fitted.obj and, when the
+// D/fit.json (with `verdict` under "verdict" unless it is null), D/fitted.obj,
+// D/pair_status.txt (each vertex's final pair status, PairStatusName) and, when the
 // stages kept their positions (ShellFitOptions::keep_stage_positions), D/stages/stage_NN.obj in
 // the fitted mesh's topology.
 void WriteFitRun(const std::string& run_dir, const FitResult& result,

@@ -14,7 +14,9 @@
 #include <optional>
 #include <sstream>
 
+#include "facefit/correspond/pairs.h"
 #include "facefit/geometry/closest_point.h"
+#include "facefit/io/gltf.h"
 #include "facefit/io/image.h"
 #include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
@@ -113,6 +115,7 @@ void ReportOptions::Check() const {
   if (checker_squares < 2 || checker_squares > 256) {
     ThrowExpected("ReportOptions.checker_squares", "2..256", std::to_string(checker_squares));
   }
+  viewer_options.Check();
 }
 
 nlohmann::json RunSummaryToJson(const RunSummary& summary) {
@@ -296,6 +299,30 @@ std::vector<int> SpreadIndices(int n, int count) {
   return out;
 }
 
+// The vertices whose final pair was rejected, from D/pair_status.txt (one PairStatusName per
+// template vertex). Throws InputError naming the file and line.
+std::vector<int> RejectedVertices(const std::string& path, int num_vertices) {
+  std::ifstream in(path);
+  std::vector<int> rejected;
+  std::string line;
+  int vertex = 0;
+  for (; std::getline(in, line); ++vertex) {
+    PairStatus status;
+    if (!ParsePairStatus(line, &status)) {
+      ThrowExpected(path + ":" + std::to_string(vertex + 1),
+                    "a pair status (accepted, normal_angle, scan_boundary, template_boundary, "
+                    "distance, trimmed)",
+                    "'" + line + "'");
+    }
+    if (status != PairStatus::kAccepted && vertex < num_vertices) rejected.push_back(vertex);
+  }
+  if (vertex != num_vertices) {
+    ThrowExpected(path, std::to_string(num_vertices) + " lines (one per template vertex)",
+                  std::to_string(vertex));
+  }
+  return rejected;
+}
+
 struct Section {
   std::string name;
   std::vector<std::string> tables;  // HTML fragments, shown before the figures.
@@ -367,6 +394,7 @@ class ReportBuilder {
   void AddFit();
   void AddAccuracy();
   void AddExtraFigures();
+  void AddViewer();
   std::string Html() const;
 
   fs::path run_dir_, report_dir_;
@@ -383,6 +411,10 @@ class ReportBuilder {
   std::unique_ptr<SurfaceIndex> scan_index_;
   ViewFrame scan_frame_;
   std::string units_ = "scan units";
+  // The fitted template's distances to the scan and the top of their colour range (AddFit).
+  Eigen::VectorXd fitted_distance_;
+  double distance_hi_ = 0.0;
+  std::string viewer_note_;  // Why there is no 3D view, when there is none.
 };
 
 void ReportBuilder::LoadRun() {
@@ -672,6 +704,10 @@ void ReportBuilder::AddFit() {
       }
       figure.images.push_back(SavePng("distance_colorbar.png", ColorBarFor(hi, "distance (" + units_ + ")", p.height - 80)));
       AddFigure(figure);
+      if (fitted_ != nullptr) {
+        fitted_distance_ = distances.back();
+        distance_hi_ = hi;
+      }
     }
     if (fitted_ != nullptr) {
       summary_.has_scan_distance = true;
@@ -912,6 +948,130 @@ void ReportBuilder::AddExtraFigures() {
   }
 }
 
+void ReportBuilder::AddViewer() {
+  if (!options_.viewer) return;
+  if (!ViewerBuilt()) {
+    viewer_note_ = ViewerBuildNote();
+    return;
+  }
+  ViewerScene scene;
+  scene.title = options_.title;
+  scene.unit = units_;
+  // The template alone is in its own frame; everything else is in the scan's.
+  const bool scan_side = fitted_ != nullptr || aligned_ != nullptr || scan_ != nullptr;
+  const Mesh* framed = fitted_    ? fitted_.get()
+                       : aligned_ ? aligned_.get()
+                       : scan_    ? scan_.get()
+                                  : template_.get();
+  if (framed == nullptr) {
+    viewer_note_ = "the run directory has no mesh to show";
+    return;
+  }
+  scene.views = ReportViewerCameras(
+      framed->positions, scan_side ? scan_frame_ : options_.template_frame, options_.pictures);
+  const PictureOptions& p = options_.pictures;
+  if (scan_ != nullptr) {
+    ViewerLayer layer;
+    layer.id = "scan";
+    layer.name = "Scan";
+    layer.kind = scan_->num_triangles() > 0 ? ViewerLayer::Kind::kMesh : ViewerLayer::Kind::kPoints;
+    layer.color = p.scan_color;
+    layer.mesh = *scan_;
+    if (scan_->has_uvs() && !scan_->texture_path.empty() &&
+        fs::is_regular_file(scan_->texture_path)) {
+      layer.texture = ReadImage(scan_->texture_path);
+    }
+    scene.layers.push_back(std::move(layer));
+  }
+  if (aligned_ != nullptr) {
+    ViewerLayer layer;
+    layer.id = "aligned";
+    layer.name = "Aligned template";
+    layer.visible = fitted_ == nullptr;
+    layer.color = p.template_color;
+    layer.mesh = *aligned_;
+    layer.mesh.colors.resize(0, 3);
+    scene.layers.push_back(std::move(layer));
+  }
+  if (fitted_ != nullptr) {
+    ViewerLayer layer;
+    layer.id = "fitted";
+    layer.mesh = *fitted_;
+    if (fitted_distance_.size() == fitted_->num_vertices()) {
+      layer.name = "Fitted face, distance to the scan";
+      layer.mesh.colors = MapValues(fitted_distance_, 0.0, distance_hi_, options_.colormap);
+      scene.colorbar_image = "distance_colorbar.png";
+      scene.colorbar_caption = "distance to the scan, 0 to " + Number(distance_hi_) + " " + units_;
+      scene.colorbar_layer = layer.id;
+    } else {
+      layer.name = "Fitted face";
+      layer.color = p.template_color;
+      layer.mesh.colors.resize(0, 3);
+    }
+    scene.layers.push_back(std::move(layer));
+    const fs::path colored = run_dir_ / "texture" / "colors.ply";
+    if (fs::is_regular_file(colored)) {
+      ViewerLayer textured;
+      textured.id = "fitted_texture";
+      textured.name = "Fitted face, textured (texture/)";
+      textured.visible = false;
+      textured.mesh = *LoadOptional(colored.string());
+      if (textured.mesh.num_vertices() == fitted_->num_vertices())
+        scene.layers.push_back(std::move(textured));
+    }
+    // `facefit rig --report` names its rig by --out.
+    std::string rig_path = RunFileOrFlag("rig.glb", "out");
+    if (fs::path(rig_path).extension() != ".glb") rig_path.clear();
+    if (!rig_path.empty()) {
+      files_.push_back(rig_path);
+      MorphRig rig = ReadRigGlb(rig_path);
+      if (rig.base.num_vertices() == fitted_->num_vertices()) {
+        ViewerLayer layer;
+        layer.id = "rig";
+        layer.name = "Rig (rig.glb), " + std::to_string(rig.target_names.size()) + " expressions";
+        layer.visible = false;
+        layer.mesh = std::move(rig.base);
+        // The rig is the fit's topology: its texture maps through the fit's (the template's) UVs.
+        if (!rig.texture.empty() && fitted_->has_uvs()) {
+          layer.mesh.uvs = fitted_->uvs;
+          layer.mesh.uv_triangles = fitted_->uv_triangles;
+          layer.texture = std::move(rig.texture);
+        }
+        layer.morph_names = std::move(rig.target_names);
+        layer.morph_positions = std::move(rig.targets);
+        scene.layers.push_back(std::move(layer));
+      }
+    }
+    const fs::path status_path = run_dir_ / "pair_status.txt";
+    if (fs::is_regular_file(status_path)) {
+      files_.push_back(status_path.string());
+      const std::vector<int> rejected = RejectedVertices(status_path.string(), fitted_->num_vertices());
+      if (!rejected.empty()) {
+        ViewerLayer layer;
+        layer.id = "rejected";
+        layer.name = "Rejected vertices (" + std::to_string(rejected.size()) + ")";
+        layer.kind = ViewerLayer::Kind::kPoints;
+        layer.color = Rgb(1.0, 0.0, 1.0);
+        layer.mesh.positions.resize(static_cast<Eigen::Index>(rejected.size()), 3);
+        for (size_t i = 0; i < rejected.size(); ++i)
+          layer.mesh.positions.row(i) = fitted_->positions.row(rejected[i]);
+        scene.layers.push_back(std::move(layer));
+      }
+    }
+  }
+  if (!scan_side) {
+    ViewerLayer layer;
+    layer.id = "template";
+    layer.name = "Template";
+    layer.color = p.mesh_color;
+    layer.mesh = *template_;
+    scene.layers.push_back(std::move(layer));
+  }
+  const fs::path path = report_dir_ / "viewer.html";
+  WriteViewerHtml(path.string(), scene, options_.viewer_options);
+  summary_.viewer_path = path.string();
+}
+
 std::string ReportBuilder::Html() const {
   std::ostringstream html;
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -925,8 +1085,15 @@ std::string ReportBuilder::Html() const {
        << "th{background:#f4f4f4}figure{margin:0.8em 0 1.4em 0}figcaption{color:#444;max-width:70em}\n"
        << ".row{display:flex;flex-wrap:wrap;gap:6px;align-items:center}.row img{max-width:100%;border:1px solid #eee}\n"
        << "nav a{margin-right:1em}code{background:#f4f4f4;padding:0 3px}\n</style>\n</head>\n<body>\n";
-  html << "<h1>" << HtmlEscape(options_.title) << "</h1>\n<p>Run directory <code>" << HtmlEscape(run_dir_.string())
-       << "</code>, report written " << when << ".</p>\n<nav>";
+  html << "<h1>" << HtmlEscape(options_.title) << "</h1>\n<p>Run directory <code>"
+       << HtmlEscape(run_dir_.string()) << "</code>, report written " << when << ".</p>\n";
+  if (!summary_.viewer_path.empty()) {
+    html << "<p><a href=\"viewer.html\"><b>Interactive 3D view</b></a>: turn the scan, the aligned "
+         << "template and the fit in your hands (opens offline, in any browser with WebGL).</p>\n";
+  } else if (!viewer_note_.empty()) {
+    html << "<p>No 3D view: " << HtmlEscape(viewer_note_) << ".</p>\n";
+  }
+  html << "<nav>";
   std::vector<const Section*> ordered;
   for (const char* known : kKnownSections) {
     for (const Section& section : sections_) {
@@ -993,6 +1160,7 @@ RunSummary ReportBuilder::Build() {
   AddFit();
   AddAccuracy();
   AddExtraFigures();
+  AddViewer();
   summary_.report_path = (report_dir_ / "index.html").string();
   SaveText("metrics.json", RunSummaryToJson(summary_).dump(2) + "\n");
   SaveText("index.html", Html());
@@ -1017,6 +1185,7 @@ std::string FormatRunSummary(const RunSummary& summary) {
   const std::string& unit = summary.unit;
   auto pct = [&](double value) { return width > 0 ? Fixed(100.0 * value / width, 2) : std::string("?"); };
   out << "report: " << summary.report_path << " (" << summary.figures.size() << " figures)\n";
+  if (!summary.viewer_path.empty()) out << "3D view: " << summary.viewer_path << "\n";
   if (summary.has_alignment_error) {
     const SimilarityError& e = summary.alignment_error;
     out << "alignment vs truth: rotation " << Fixed(e.rotation_deg, 3) << " deg, scale "

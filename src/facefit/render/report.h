@@ -38,10 +38,18 @@
 //                         absent, --template_landmarks / --scan_landmarks in flags.txt are used.
 //   D/stages/*.EXT        the fitted template after each annealing stage, in file-name order
 //                         (stage_00.obj, stage_01.obj, ...), matching fit.json's "stages".
+//   D/pair_status.txt     per template vertex, the status of its final pair (pairs.h
+//                         PairStatusName: accepted, normal_angle, ...); the 3D view marks the
+//                         rejected ones.
+//   D/texture/colors.ply  the fit coloured by texture reconstruction (pipeline/texture.h).
+//   D/rig.glb             a personal rig (io/gltf.h), else the .glb --out of flags.txt names
+//                         (`facefit rig --report`): the 3D view has a slider per expression.
 //   D/figures.json        figures made elsewhere (pipeline/figures.h, later texture, expression
 //                         and tracking steps): {"figures": [Figure, ...]} (FigureToJson).
-// The report writes D/report/index.html, D/report/*.png, *.svg and D/report/metrics.json (the
-// computed headline numbers).
+// The report writes D/report/index.html, D/report/*.png, *.svg, D/report/metrics.json (the
+// computed headline numbers) and D/report/viewer.html, the interactive 3D view (render/viewer.h)
+// of the scan, the aligned template, the fit coloured by its distance to the scan with its
+// rejected vertices, the textured fit and the rig.
 
 #include <nlohmann/json.hpp>
 #include <string>
@@ -51,6 +59,7 @@
 #include "facefit/render/mesh_pictures.h"
 #include "facefit/render/rasterizer.h"
 #include "facefit/render/run_metrics.h"
+#include "facefit/render/viewer.h"
 
 namespace facefit {
 
@@ -108,6 +117,10 @@ struct ReportOptions {
   std::string unit;
   // Figures to show besides those of D/figures.json (images relative to the run directory).
   std::vector<Figure> extra_figures;
+  // Write D/report/viewer.html (when this facefit carries the viewer). Default true.
+  bool viewer = true;
+  // Its display budgets.
+  ViewerOptions viewer_options;
 
   void Check() const;
 };
@@ -115,6 +128,7 @@ struct ReportOptions {
 // What the report found and computed. Numbers are in scan units unless stated.
 struct RunSummary {
   std::string report_path;  // D/report/index.html.
+  std::string viewer_path;  // D/report/viewer.html, or empty when none was written.
   // Alignment against truth.json (both align.json and truth.json present).
   bool has_alignment_error = false;
   SimilarityError alignment_error;
