@@ -218,7 +218,11 @@ void WriteIndex(const std::string& out_dir, const std::vector<std::pair<std::str
        << "</title>\n<style>body{font-family:sans-serif;margin:1.5em}</style>\n</head>\n<body>\n"
        << "<h1>facefit demo</h1>\n<ul>\n";
   for (const auto& [dir, description] : runs) {
-    html << "<li><a href=\"" << dir << "/report/index.html\">" << description << "</a></li>\n";
+    html << "<li><a href=\"" << dir << "/report/index.html\">" << description << "</a>";
+    if (fs::is_regular_file(fs::path(out_dir) / dir / "report" / "viewer.html")) {
+      html << " (<a href=\"" << dir << "/report/viewer.html\">3D view</a>)";
+    }
+    html << "</li>\n";
   }
   html << "</ul>\n</body>\n</html>\n";
   WriteFileAtomically((fs::path(out_dir) / "index.html").string(), html.str());

@@ -15,6 +15,11 @@ DEFINE_int32(track_rigid_iterations, 10,
              "ICP iterations of the rigid update that moves the previous fit onto each new frame "
              "before its shell iterations (>= 0; 0: none).");
 
+DEFINE_bool(track_reanchor, false,
+            "Frames after the first: start from the first frame's fit (moved by the frame's "
+            "pose) instead of the previous fit when it meets the frame better (re-anchoring, "
+            "against drift).");
+
 namespace facefit::app {
 
 TrackOptions TrackOptionsFromFlags() {
@@ -37,6 +42,7 @@ TrackOptions TrackOptionsFromFlags() {
   options.next.schedule.stages = 1;
   options.next.schedule.iterations_per_stage = FLAGS_track_iterations;
   options.rigid_iterations = FLAGS_track_rigid_iterations;
+  options.reanchor = FLAGS_track_reanchor;
   options.fps = FLAGS_fps;
   options.metres_per_unit = RigMetresPerUnitFromFlags();
   return options;

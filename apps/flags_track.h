@@ -7,6 +7,7 @@
 
 DECLARE_int32(track_iterations);
 DECLARE_int32(track_rigid_iterations);
+DECLARE_bool(track_reanchor);
 
 namespace facefit::app {
 

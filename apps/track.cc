@@ -43,8 +43,36 @@ struct TrackState {
   Sim3 pose;              // scan_from_template of the last fitted frame.
   Points positions;       // Its fitted vertices (scan frame).
   double diagonal = 0.0;  // Its scan's bounding-box diagonal (a unit check).
+  double rms = 0.0;       // Its fit's RMS over accepted pairs.
+  // The first fitted frame's face in the template's frame (its pose undone): re-anchoring's
+  // other start.
+  Points anchor;
   std::shared_ptr<ShellSystem> system;
 };
+
+// Records the frame just fitted as what the next one starts from.
+void Advance(const Sim3& pose, const Points& positions, double diagonal, double rms,
+             TrackState* state) {
+  if (!state->started) state->anchor = pose.Inverse().Apply(positions);
+  state->started = true;
+  state->pose = pose;
+  state->positions = positions;
+  state->diagonal = diagonal;
+  state->rms = rms;
+}
+
+// The closest-point misfit of `positions` on the frame, robust to what the scan lacks: the sum
+// over vertices of min(d^2, tau^2), a rejected pair counting tau^2.
+double StartMisfit(const FitSession& session, const SurfaceIndex& index, const Points& rest,
+                   const Points& positions, double tau) {
+  const Pairs pairs = session.FindPairs(index, positions - rest);
+  double misfit = 0.0;
+  for (int i = 0; i < pairs.size(); ++i) {
+    misfit += pairs.weight(i) > 0.0 ? std::min(pairs.distance(i) * pairs.distance(i), tau * tau)
+                                    : tau * tau;
+  }
+  return misfit;
+}
 
 // The previous run's frames 0..k-1 when they match `frames`; fills `state` from the last fitted
 // one. Returns k.
@@ -57,10 +85,9 @@ int ResumePoint(const std::string& dir, const std::vector<std::string>& frames, 
     if (!record.is_object() || record.value("source", "") != frames[k]) break;
     if (record.value("status", "") == "skipped") continue;
     if (!fs::is_regular_file(FramePath(dir, k, "obj"))) break;
-    state->started = true;
-    state->pose = Sim3FromJson(record.at("scan_from_template"), FramePath(dir, k, "json"));
-    state->positions = ReadMesh(FramePath(dir, k, "obj")).positions;
-    state->diagonal = record.at("scan_diagonal").get<double>();
+    Advance(Sim3FromJson(record.at("scan_from_template"), FramePath(dir, k, "json")),
+            ReadMesh(FramePath(dir, k, "obj")).positions, record.at("scan_diagonal").get<double>(),
+            record.at("rms").get<double>(), state);
   }
   return k;
 }
@@ -334,27 +361,47 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
         const double size = state.pose.scale * template_radius;
         const Sim3 motion = RigidUpdate(state.positions, template_mesh.triangles, index,
                                         options.next, size, options.rigid_iterations);
-        const double rigid_seconds = rigid_clock.Seconds();
         pose = motion * state.pose;
-        const Points initial = motion.Apply(state.positions);
-        FitSession session(template_mesh, pose, options.next, state.system);
-        fit = session.Fit(index, &initial);
+        Points initial = motion.Apply(state.positions);
+        auto session =
+            std::make_unique<FitSession>(template_mesh, pose, options.next, state.system);
+        bool anchored = false;
+        if (options.reanchor) {
+          // The first frame's face, rigidly moved onto this frame too, when it meets the frame
+          // better than the previous fit does: a face back at rest stops carrying what the
+          // frames between left.
+          const Sim3 anchor_motion =
+              RigidUpdate(state.pose.Apply(state.anchor), template_mesh.triangles, index,
+                          options.next, size, options.rigid_iterations);
+          const Sim3 anchor_pose = anchor_motion * state.pose;
+          const Points anchor = anchor_pose.Apply(state.anchor);
+          const Points rest = pose.Apply(template_mesh.positions);
+          const double tau = 3.0 * state.rms;
+          anchored = StartMisfit(*session, index, rest, anchor, tau) <
+                     StartMisfit(*session, index, rest, initial, tau);
+          if (anchored) {
+            pose = anchor_pose;
+            initial = anchor;
+            session = std::make_unique<FitSession>(template_mesh, pose, options.next, state.system);
+          }
+        }
+        const double rigid_seconds = rigid_clock.Seconds();
+        fit = session->Fit(index, &initial);
         record["index_seconds"] = index_seconds;
         const Eigen::AngleAxisd turn(motion.rotation);
-        record["temporal"] = {{"start", "previous fit, rigidly moved"},
-                              {"rigid_iterations", options.rigid_iterations},
-                              {"rigid_seconds", rigid_seconds},
-                              {"rigid_rotation_deg", turn.angle() * 180.0 / M_PI},
-                              {"rigid_translation", motion.translation.norm()},
-                              {"shell_iterations", options.next.schedule.iterations_per_stage}};
+        record["temporal"] = {
+            {"start", anchored ? "first frame's fit, re-anchored" : "previous fit, rigidly moved"},
+            {"reanchor", options.reanchor},
+            {"rigid_iterations", options.rigid_iterations},
+            {"rigid_seconds", rigid_seconds},
+            {"rigid_rotation_deg", turn.angle() * 180.0 / M_PI},
+            {"rigid_translation", motion.translation.norm()},
+            {"shell_iterations", options.next.schedule.iterations_per_stage}};
         verdict = VerdictToJson(JudgeFit(template_mesh, judged, pose, fit, "", verdict_options),
                                 verdict_options);
       }
       WriteMesh(FramePath(out_dir, k, "obj"), fit.fitted);
-      state.started = true;
-      state.pose = pose;
-      state.positions = fit.fitted.positions;
-      state.diagonal = diagonal;
+      Advance(pose, fit.fitted.positions, diagonal, fit.rms, &state);
       state.system = fit.shell_system;
       record["status"] = verdict.at("status");
       record["verdict"] = verdict;
@@ -367,6 +414,9 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
       record["setup_seconds"] = fit.setup_seconds;
       record["pair_seconds"] = fit.pair_seconds;
       record["solve_seconds"] = fit.solve_seconds;
+      record["factorization_seconds"] = fit.factorization_seconds;
+      record["update_seconds"] = fit.update_seconds;
+      record["triangular_solve_seconds"] = fit.triangular_solve_seconds;
     } catch (const InputError& error) {
       record["status"] = "skipped";
       record["error"] = error.what();

@@ -28,6 +28,9 @@ struct TrackOptions {
   // Rounds of the rigid update (point-to-plane ICP of the previous fit onto the frame, the fit's
   // pair rules); 0 skips it.
   int rigid_iterations = 10;
+  // Re-anchoring: start each frame from the first frame's fit (under the frame's pose) instead of
+  // the previous fit when its closest-point misfit on the frame is lower. Default false.
+  bool reanchor = false;
   double fps = 25.0;               // Of the glb's animation, > 0.
   double metres_per_unit = 0.001;  // The glb's scale.
   bool resume = false;             // Continue after the last complete frame in out_dir.

@@ -88,9 +88,10 @@ TEST(TrackCli, FollowsTheSequenceAndWritesFramesMetricsAndAnAnimatedGlb) {
 
 TEST(TrackCli, ResumeContinuesAfterTheLastCompleteFrameAndMatchesAWholeRun) {
   const std::string dir = MakeSequence("track_resume", 6);
-  ASSERT_EQ(RunFacefit(Track(dir, dir + "/whole")).exit_code, 0);
+  // Re-anchoring: the resumed run also restores the first frame's fit as its anchor.
+  ASSERT_EQ(RunFacefit(Track(dir, dir + "/whole", "--track_reanchor")).exit_code, 0);
   // A run that ended after frame 2: its later outputs removed, as a kill before them leaves it.
-  ASSERT_EQ(RunFacefit(Track(dir, dir + "/cut")).exit_code, 0);
+  ASSERT_EQ(RunFacefit(Track(dir, dir + "/cut", "--track_reanchor")).exit_code, 0);
   for (int k = 3; k < 6; ++k) {
     char name[32];
     std::snprintf(name, sizeof(name), "/cut/frame_%05d", k);
@@ -98,7 +99,7 @@ TEST(TrackCli, ResumeContinuesAfterTheLastCompleteFrameAndMatchesAWholeRun) {
     fs::remove(dir + name + ".json");
   }
   std::ofstream(dir + "/cut/frame_00003.obj.tmp-99-0") << "half a file";
-  const Outcome resumed = RunFacefit(Track(dir, dir + "/cut", "--resume"));
+  const Outcome resumed = RunFacefit(Track(dir, dir + "/cut", "--resume --track_reanchor"));
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("resuming at frame 3"), std::string::npos) << resumed.output;
   EXPECT_FALSE(fs::exists(dir + "/cut/frame_00003.obj.tmp-99-0"));

@@ -150,8 +150,7 @@ TEST(RigCli, ReportShowsTheRigWithASliderPerTarget) {
       << out;
   EXPECT_TRUE(fs::is_regular_file(c.dir + "/run/report/index.html")) << out;
   EXPECT_TRUE(fs::is_regular_file(c.dir + "/run/fitted.obj"));
-  if (!ViewerBuilt())
-    FACEFIT_SKIP_WITHOUT_NODE_TOOL("the viewer is not built: " + ViewerBuildNote());
+  if (!ViewerBuilt()) FACEFIT_SKIP_WITHOUT_NODE_TOOL(ViewerBuildNote());
   const nlohmann::json scene = testing::ReadViewerScene(c.dir + "/run/report/viewer.html");
   ASSERT_TRUE(scene.is_object()) << out;
   const nlohmann::json* rig = nullptr;

@@ -25,8 +25,7 @@ using testing::RunFacefit;
 // jaw_open slider moves the mouth; the report stays under 20 MB and the page is interactive
 // within 2 s.
 TEST(ViewerInABrowser, TheDemosViewShowsScanFitAndRigAndNothingLeavesTheMachine) {
-  if (!ViewerBuilt())
-    FACEFIT_SKIP_WITHOUT_NODE_TOOL("the viewer is not built: " + ViewerBuildNote());
+  if (!ViewerBuilt()) FACEFIT_SKIP_WITHOUT_NODE_TOOL(ViewerBuildNote());
   const std::string dir = testing::MakeTempDir("viewer-demo");
   // The synthetic face with the default 6000-vertex template, as `make demo` runs it.
   const Outcome demo = RunFacefit("demo --out_dir=" + dir + " --demo_real=off");
@@ -62,8 +61,7 @@ TEST(ViewerInABrowser, ATrackedSequencePlaysAndPausesAndFollowsItsSlider) {
   const std::string index = testing::ReadFile(out + "/report/index.html");
   EXPECT_NE(index.find("frame_00005"), std::string::npos);
   EXPECT_TRUE(fs::is_regular_file(out + "/report/track_rms.png"));
-  if (!ViewerBuilt())
-    FACEFIT_SKIP_WITHOUT_NODE_TOOL("the viewer is not built: " + ViewerBuildNote());
+  if (!ViewerBuilt()) FACEFIT_SKIP_WITHOUT_NODE_TOOL(ViewerBuildNote());
   ASSERT_TRUE(fs::is_regular_file(out + "/report/viewer.html")) << run.output;
   EXPECT_NE(index.find("href=\"viewer.html\""), std::string::npos);
   FACEFIT_EXPECT_VIEWER_CHECKS(out + "/report/viewer.html", dir + "/browser",

@@ -260,8 +260,7 @@ TEST(Report, AnEmptyRunDirectoryStillGivesAPage) {
 }
 
 TEST(Report, ViewerShowsScanAlignedFitColouredByDistanceAndTheRejectedVertices) {
-  if (!ViewerBuilt())
-    FACEFIT_SKIP_WITHOUT_NODE_TOOL("the viewer is not built: " + ViewerBuildNote());
+  if (!ViewerBuilt()) FACEFIT_SKIP_WITHOUT_NODE_TOOL(ViewerBuildNote());
   const SyntheticRun run = MakeRun("report-viewer");
   const int n = ReadMesh(run.dir + "/fitted.obj").num_vertices();
   std::string status;

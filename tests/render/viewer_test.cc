@@ -16,19 +16,19 @@ namespace facefit {
 namespace {
 
 std::string DecodeBase64(const std::string& text) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
-  int bits = 0, value = 0;
+  int bits = 0;
+  unsigned value = 0;  // At most 14 pending bits; the mask keeps the shifts in range.
   for (char c : text) {
-    const char* at =
-        std::strchr("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/", c);
-    if (c == '=' || at == nullptr) break;
-    value =
-        (value << 6) |
-        static_cast<int>(at - "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/");
+    const char* at = c == '\0' ? nullptr : std::strchr(kAlphabet, c);
+    if (at == nullptr) break;  // '=' padding ends the data.
+    value = ((value << 6) | static_cast<unsigned>(at - kAlphabet)) & 0xffffu;
     bits += 6;
     if (bits >= 8) {
       bits -= 8;
-      out += static_cast<char>((value >> bits) & 0xff);
+      out += static_cast<char>((value >> bits) & 0xffu);
     }
   }
   return out;
@@ -228,8 +228,7 @@ TEST(ReportViewerCameras, FaceTheFaceLikeTheReportsViewsAtAnyScale) {
 }
 
 TEST(WriteViewerHtml, OnePageWithTheSceneAndTheBundle) {
-  if (!ViewerBuilt())
-    FACEFIT_SKIP_WITHOUT_NODE_TOOL("the viewer is not built: " + ViewerBuildNote());
+  if (!ViewerBuilt()) FACEFIT_SKIP_WITHOUT_NODE_TOOL(ViewerBuildNote());
   ViewerScene scene = OneView();
   ViewerLayer layer;
   layer.id = "face";

@@ -1009,7 +1009,12 @@ void ReportBuilder::AddViewer() {
       layer.mesh.colors.resize(0, 3);
     }
     scene.layers.push_back(std::move(layer));
-    const fs::path colored = run_dir_ / "texture" / "colors.ply";
+    // D/texture/ (the demo), else the --texture_dir of `fit --report --texture_dir=...`.
+    fs::path colored = run_dir_ / "texture" / "colors.ply";
+    for (const auto& [key, value] : flags_) {
+      if (key == "texture_dir" && !fs::is_regular_file(colored))
+        colored = fs::path(value) / "colors.ply";
+    }
     if (fs::is_regular_file(colored)) {
       ViewerLayer textured;
       textured.id = "fitted_texture";

@@ -41,7 +41,8 @@
 //   D/pair_status.txt     per template vertex, the status of its final pair (pairs.h
 //                         PairStatusName: accepted, normal_angle, ...); the 3D view marks the
 //                         rejected ones.
-//   D/texture/colors.ply  the fit coloured by texture reconstruction (pipeline/texture.h).
+//   D/texture/colors.ply  the fit coloured by texture reconstruction (pipeline/texture.h); when
+//                         absent, colors.ply in --texture_dir of flags.txt.
 //   D/rig.glb             a personal rig (io/gltf.h), else the .glb --out of flags.txt names
 //                         (`facefit rig --report`): the 3D view has a slider per expression.
 //   D/figures.json        figures made elsewhere (pipeline/figures.h, later texture, expression
