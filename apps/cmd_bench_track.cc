@@ -1,6 +1,7 @@
-// facefit bench-track: tracking accuracy, drift and speed on a synthetic 4D sequence with exact
-// ground truth per frame (synth-sequence), against fitting every frame from scratch (its own
-// alignment and the full schedule) in the same run.
+// facefit bench-track: tracking accuracy, drift and speed on a 4D sequence with exact ground
+// truth per frame (synth-sequence, or a whole head of the ict-head model: WriteHeadSequence),
+// against fitting every frame from scratch (its own alignment and the full schedule) in the same
+// run.
 
 #include <gflags/gflags.h>
 #include <unistd.h>
@@ -18,6 +19,7 @@
 #include "apps/scan_fit.h"
 #include "apps/track.h"
 #include "facefit/io/read_mesh.h"
+#include "facefit/synth/head_case.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
 #include "facefit/util/stopwatch.h"
@@ -31,6 +33,14 @@ DEFINE_double(bench_track_head_motion_deg, 5.0,
 DEFINE_uint64(bench_track_seed, 5, "The sequence's identity and noise (synth-sequence --seed).");
 DEFINE_bool(bench_track_from_scratch, true,
             "Also fit every frame from scratch, the baseline (false: tracking only, quicker).");
+DEFINE_string(bench_track_head_model, "",
+              "Track a whole head of the head model in this folder (the layout of the shared "
+              "data's ict-head: head_neutral.obj, identity modes, expression deltas) instead of "
+              "the synthetic face, with --bench_track_template (a prefix of the head) and ramps "
+              "of the model's expression names (e.g. jawOpen:0:1:0,mouthSmile_L:0:0.8:0).");
+DEFINE_string(bench_track_template, "",
+              "With --bench_track_head_model: the template, whose vertices are the head's first "
+              "ones (e.g. ict-face/neutral.obj for ict-head).");
 DEFINE_string(bench_track_work_dir, "",
               "Folder for the sequence and outputs (kept). Default: a temporary folder, removed.");
 
@@ -57,16 +67,33 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
       temporary ? fs::temp_directory_path() / ("facefit_bench_track." + std::to_string(getpid()))
                 : fs::path(FLAGS_bench_track_work_dir);
   MakeDirectories(work.string());
-  const std::string log = (work / "runs.log").string();
-  const std::string template_path = (work / "template.obj").string();
-  const std::string resolution = "--resolution=" + std::to_string(FLAGS_bench_track_resolution);
-  RunSelf({{"synth-template", resolution, "--out_mesh=" + template_path},
-           {"synth-sequence", resolution, "--seed=" + std::to_string(FLAGS_bench_track_seed),
-            "--num_frames=" + std::to_string(FLAGS_bench_track_frames),
-            "--expression=" + FLAGS_bench_track_expression,
-            "--head_motion_deg=" + std::to_string(FLAGS_bench_track_head_motion_deg),
-            "--out_dir=" + (work / "seq").string()}},
-          1, log);
+  const bool head = !FLAGS_bench_track_head_model.empty();
+  if (head != !FLAGS_bench_track_template.empty()) {
+    ThrowExpected("--bench_track_head_model and --bench_track_template", "both or neither",
+                  head ? "no template" : "a template without a head model");
+  }
+  std::string template_path = (work / "template.obj").string();
+  std::string source;
+  if (head) {
+    template_path = FLAGS_bench_track_template;
+    const HeadModel model = ReadHeadModel(FLAGS_bench_track_head_model);
+    const ExpressionRamps ramps = ParseExpressionRamps(
+        FLAGS_bench_track_expression, "--bench_track_expression", &model.expression_names);
+    WriteHeadSequence((work / "seq").string(), model, ReadMesh(template_path), ramps,
+                      FLAGS_bench_track_frames, 25.0, FLAGS_bench_track_head_motion_deg,
+                      FLAGS_bench_track_seed);
+    source = "a head of " + FLAGS_bench_track_head_model;
+  } else {
+    const std::string resolution = "--resolution=" + std::to_string(FLAGS_bench_track_resolution);
+    RunSelf({{"synth-template", resolution, "--out_mesh=" + template_path},
+             {"synth-sequence", resolution, "--seed=" + std::to_string(FLAGS_bench_track_seed),
+              "--num_frames=" + std::to_string(FLAGS_bench_track_frames),
+              "--expression=" + FLAGS_bench_track_expression,
+              "--head_motion_deg=" + std::to_string(FLAGS_bench_track_head_motion_deg),
+              "--out_dir=" + (work / "seq").string()}},
+            1, (work / "runs.log").string());
+    source = "synth-sequence";
+  }
   const Mesh template_mesh = ReadMesh(template_path);
   const std::vector<std::string> frames = ListFrames((work / "seq" / "*" / "scan.ply").string());
 
@@ -75,13 +102,14 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
   std::printf("\n");
 
   std::printf(
-      "facefit bench-track: %zu frames of synth-sequence --expression=%s "
+      "facefit bench-track: %zu frames of %s, --expression=%s "
       "--head_motion_deg=%g --seed=%llu, %d-vertex template; tracked "
-      "(--track_iterations=%d, --track_rigid_iterations=%d) against a fit of every frame "
-      "from scratch (its own alignment, full schedule)\n\n",
-      frames.size(), FLAGS_bench_track_expression.c_str(), FLAGS_bench_track_head_motion_deg,
-      static_cast<unsigned long long>(FLAGS_bench_track_seed), template_mesh.num_vertices(),
-      options.next.schedule.iterations_per_stage, options.rigid_iterations);
+      "(--track_iterations=%d, --track_rigid_iterations=%d, --track_reanchor=%s) against a fit "
+      "of every frame from scratch (its own alignment, full schedule)\n\n",
+      frames.size(), source.c_str(), FLAGS_bench_track_expression.c_str(),
+      FLAGS_bench_track_head_motion_deg, static_cast<unsigned long long>(FLAGS_bench_track_seed),
+      template_mesh.num_vertices(), options.next.schedule.iterations_per_stage,
+      options.rigid_iterations, options.reanchor ? "true" : "false");
   std::printf(
       "| frame | scan points | tracked error mm | from scratch error mm | from scratch s |\n");
   std::printf("|---|---|---|---|---|\n");
@@ -130,7 +158,8 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
 FACEFIT_REGISTER_COMMAND("bench-track",
                          "Benchmark tracking: error per frame, drift and speed against fresh fits",
                          "[--bench_track_frames=30] [--bench_track_resolution=2000] "
-                         "[--bench_track_expression=NAME:W0:W1,...] [--track_iterations=5] [...]",
+                         "[--bench_track_expression=NAME:W0:W1,...] [--bench_track_head_model=DIR "
+                         "--bench_track_template=T] [--track_iterations=5] [...]",
                          {"cmd_bench_track.cc", "flags_track.cc", "flags_fit.cc", "flags_sicp.cc",
                           "flags_loss.cc", "rig_unit", "fps"},
                          RunBenchTrack);

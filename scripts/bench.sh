@@ -24,7 +24,8 @@
 #   7. batch      `facefit bench-batch`: `facefit batch` against a loop of `facefit fit` on six
 #                 100k-point scans, 1 and 2 at a time; throughput, overhead, memory per job.
 #   8. tracking   `facefit bench-track`: a 50-frame synthetic sequence (jaw 0 -> 1 -> 0, smiling)
-#                 tracked with configs/tracking.flags against a fit of every frame from scratch.
+#                 tracked with configs/tracking.flags against a fit of every frame from scratch;
+#                 with ../shared, 50 frames of a whole head (ict-head) on the ICT template.
 # 9-11 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
 # library only) for the tables and the power-law fits.
 #
@@ -138,6 +139,15 @@ run batch bench-batch --bench_batch_scans=6 --bench_batch_points=100000 --bench_
 # --- 8. tracking: a synthetic sequence that opens the jaw, smiling, and closes it again ---------
 run track bench-track --bench_track_frames=50 --bench_track_expression=jaw_open:0:1:0,smile_left:0:0.8:0 \
   --flagfile=configs/tracking.flags
+# ... and a whole head of another person (ict-head) on the ICT template, tracking only.
+if [[ -d "$data_dir/ict-head" && -d "$data_dir/ict-face" ]]; then
+  run track_head bench-track --bench_track_head_model="$data_dir/ict-head" \
+    --bench_track_template="$data_dir/ict-face/neutral.obj" --bench_track_frames=50 \
+    --bench_track_expression=jawOpen:0:1:0,mouthSmile_L:0:0.8:0 --bench_track_from_scratch=false \
+    --flagfile=configs/tracking.flags
+else
+  echo "whole-head sequence: skipped, $data_dir/ict-head is absent" > "$work/track_head.out"
+fi
 fi
 
 # --- texture (section 5; its synthetic part needs no shared data) ------------------------------
@@ -435,9 +445,10 @@ if sections_all:
     emit("## 8. Tracking (`facefit track`)")
     emit()
     # The per-frame progress lines of the tracked run stay in the log; the tables are the report.
-    for line in text("track.out").split("facefit bench-track:", 1)[-1:]:
-        emit("facefit bench-track:" + line)
-    emit()
+    for name in ("track.out", "track_head.out"):
+        parts = text(name).split("facefit bench-track:", 1)
+        emit("facefit bench-track:" + parts[1] if len(parts) == 2 else parts[0])
+        emit()
 
 commands = text("commands.txt").splitlines()
 if sections_all:

@@ -161,5 +161,26 @@ TEST(TrackCli, UnreadableAndMixedUnitFramesAreSkippedAndReported) {
   EXPECT_NE(none.output.find("--frames"), std::string::npos) << none.output;
 }
 
+// bench-track on a whole head of the shared ict-head model with the ICT template: the sequence
+// is made in-process and tracked, with the head's expression names; the two flags go together.
+TEST(BenchTrack, TracksAWholeHeadOfTheHeadModel) {
+  const Outcome lone = RunFacefit("bench-track --bench_track_head_model=somewhere");
+  EXPECT_EQ(lone.exit_code, 2) << lone.output;
+  EXPECT_NE(lone.output.find("--bench_track_template"), std::string::npos) << lone.output;
+  FACEFIT_REQUIRE_SHARED_DATA();
+  const std::string data = testing::SharedDataDir();
+  const std::string head =
+      "bench-track --bench_track_head_model=" + data + "/ict-head --bench_track_template=" + data +
+      "/ict-face/neutral.obj --bench_track_frames=3 --bench_track_from_scratch=false ";
+  const Outcome bad = RunFacefit(head + "--bench_track_expression=jaw_open:0:1:0");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("jawOpen"), std::string::npos) << bad.output;  // The valid names.
+  const Outcome run = RunFacefit(head + "--bench_track_expression=jawOpen:0:1:0 --track_reanchor");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("3 frames of a head of"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("9409-vertex template"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("tracked: mean per-frame error"), std::string::npos) << run.output;
+}
+
 }  // namespace
 }  // namespace facefit

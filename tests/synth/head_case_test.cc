@@ -7,10 +7,11 @@
 
 #include "facefit/geometry/closest_point.h"
 #include "facefit/io/obj.h"
+#include "facefit/io/read_mesh.h"
 #include "facefit/synth/face_model.h"
 #include "facefit/util/errors.h"
-#include "support/face_template.h"
 #include "support/expect_input_error.h"
+#include "support/face_template.h"
 #include "support/test_data.h"
 
 namespace facefit {
@@ -93,6 +94,48 @@ TEST(MakeHeadCase, TruthIsTheTemplatePrefixOnTheScan) {
   Mesh larger = testing::SmallFaceTemplate();
   larger.positions = Points::Zero(testing::SmallFaceTemplate().num_vertices() + 1, 3);
   EXPECT_INPUT_ERROR(MakeHeadCase(model, larger, 3, options), "prefix");
+}
+
+// One person over the frames: the truth follows the ramp (the expression's offset, scaled like
+// the head, at the middle frame; the first and last frames, at weight 0 and in the same pose,
+// equal), the noise is fresh per frame, and unknown names are refused.
+TEST(WriteHeadSequence, OnePersonFollowingTheRampWithFreshNoise) {
+  const HeadModel model = ReadHeadModel(MakeHeadFolder(testing::SmallFaceTemplate()));
+  const Mesh& template_mesh = testing::SmallFaceTemplate();
+  HeadCaseOptions options;
+  options.model_unit = "mm";
+  const std::string dir = testing::MakeTempDir("facefit_head_sequence");
+  WriteHeadSequence(dir, model, template_mesh,
+                    ParseExpressionRamps("chinForward:0:1:0", "ramps", &model.expression_names), 5,
+                    25.0, 0.0, 7, options);
+  std::vector<Mesh> truth, scans;
+  for (int f = 0; f < 5; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "/frame_%05d", f);
+    truth.push_back(ReadMesh(dir + name + "/ground_truth.ply"));
+    scans.push_back(ReadMesh(dir + name + "/scan.ply"));
+    ASSERT_EQ(truth.back().num_vertices(), template_mesh.num_vertices());
+  }
+  EXPECT_TRUE(fs::is_regular_file(dir + "/sequence.json"));
+  EXPECT_LT((truth[4].positions - truth[0].positions).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_FALSE(scans[4].positions.rows() == scans[0].positions.rows() &&
+               scans[4].positions == scans[0].positions);
+  // At the middle frame the lower half (y < 0 in the model) moved by the expression's 2 mm
+  // (times the person's scale, within 10 %), the upper half not at all.
+  const Points moved = truth[2].positions - truth[0].positions;
+  for (int i = 0; i < template_mesh.num_vertices(); ++i) {
+    const double shift = moved.row(i).norm();
+    if (template_mesh.positions(i, 1) < 0.0) {
+      EXPECT_NEAR(shift, 2.0, 0.25) << i;
+    } else {
+      EXPECT_LT(shift, 1e-9) << i;
+    }
+  }
+  EXPECT_INPUT_ERROR(WriteHeadSequence(dir, model, template_mesh, {{"jawOpen", {0.0, 1.0}}}, 5,
+                                       25.0, 0.0, 7, options),
+                     "jawOpen");
+  EXPECT_INPUT_ERROR(ParseExpressionRamps("jawOpen:0:1", "--expression", &model.expression_names),
+                     "chinForward");
 }
 
 // The shared data's real head, when it is there: the template is its prefix, 57 expressions.

@@ -404,8 +404,9 @@ const std::vector<std::string>& ExpressionNames() {
   return names;
 }
 
-void CheckExpressionWeights(const ExpressionWeights& weights, const std::string& where) {
-  const std::vector<std::string>& names = ExpressionNames();
+void CheckExpressionWeights(const ExpressionWeights& weights, const std::string& where,
+                            const std::vector<std::string>* known) {
+  const std::vector<std::string>& names = known != nullptr ? *known : ExpressionNames();
   for (const auto& [name, weight] : weights) {
     if (std::find(names.begin(), names.end(), name) == names.end()) {
       std::string valid;
@@ -418,7 +419,8 @@ void CheckExpressionWeights(const ExpressionWeights& weights, const std::string&
   }
 }
 
-ExpressionWeights ParseExpressionWeights(const std::string& spec, const std::string& where) {
+ExpressionWeights ParseExpressionWeights(const std::string& spec, const std::string& where,
+                                         const std::vector<std::string>* known) {
   ExpressionWeights weights;
   std::stringstream items(spec);
   std::string item;
@@ -439,11 +441,12 @@ ExpressionWeights ParseExpressionWeights(const std::string& spec, const std::str
       ThrowExpected(where, "each expression at most once", "'" + name + "' twice");
     }
   }
-  CheckExpressionWeights(weights, where);
+  CheckExpressionWeights(weights, where, known);
   return weights;
 }
 
-ExpressionRamps ParseExpressionRamps(const std::string& spec, const std::string& where) {
+ExpressionRamps ParseExpressionRamps(const std::string& spec, const std::string& where,
+                                     const std::vector<std::string>* known) {
   ExpressionRamps ramps;
   std::stringstream items(spec);
   std::string item;
@@ -459,7 +462,8 @@ ExpressionRamps ParseExpressionRamps(const std::string& spec, const std::string&
     }
     std::vector<double> keys;
     for (size_t i = 1; i < fields.size(); ++i) {
-      keys.push_back(ParseExpressionWeights(fields[0] + ":" + fields[i], where).begin()->second);
+      keys.push_back(
+          ParseExpressionWeights(fields[0] + ":" + fields[i], where, known).begin()->second);
     }
     if (!ramps.emplace(fields[0], keys).second) {
       ThrowExpected(where, "each expression at most once", "'" + fields[0] + "' twice");

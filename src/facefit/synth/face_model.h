@@ -83,17 +83,21 @@ using ExpressionWeights = std::map<std::string, double>;
 // cheek_puff. blink closes both eyes; blink_left/right one (their sum per eye is clamped to 1).
 const std::vector<std::string>& ExpressionNames();
 // Parses "name:weight,name:weight" (empty string = neutral). Throws InputError naming `where`
-// for an unknown name, a malformed or out-of-range weight, or a repeated name.
-ExpressionWeights ParseExpressionWeights(const std::string& spec, const std::string& where);
+// for an unknown name, a malformed or out-of-range weight, or a repeated name. Names are those
+// of `known` (e.g. a head model's), by default the face model's ExpressionNames().
+ExpressionWeights ParseExpressionWeights(const std::string& spec, const std::string& where,
+                                         const std::vector<std::string>* known = nullptr);
 // Throws InputError naming `where` for an unknown name or a weight outside [0, 1].
-void CheckExpressionWeights(const ExpressionWeights& weights, const std::string& where);
+void CheckExpressionWeights(const ExpressionWeights& weights, const std::string& where,
+                            const std::vector<std::string>* known = nullptr);
 
 // Expression ramps of a sequence: name -> its weights at evenly spaced keys from the first frame
 // (key 0) to the last (a single key holds constant).
 using ExpressionRamps = std::map<std::string, std::vector<double>>;
 // Parses "name:w0:w1:...,name:w" ("jaw_open:0:1:0" opens and closes the jaw). Throws InputError
 // naming `where` as ParseExpressionWeights does.
-ExpressionRamps ParseExpressionRamps(const std::string& spec, const std::string& where);
+ExpressionRamps ParseExpressionRamps(const std::string& spec, const std::string& where,
+                                     const std::vector<std::string>* known = nullptr);
 // The weights a fraction `t` in [0, 1] along the ramps (piecewise linear between the keys).
 ExpressionWeights ExpressionsAlongRamps(const ExpressionRamps& ramps, double t);
 

@@ -1,6 +1,7 @@
 #include "facefit/synth/head_case.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include "facefit/io/file_bytes.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/synth/random.h"
+#include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
 
 namespace facefit {
@@ -100,20 +102,75 @@ void HeadCaseOptions::Check() const {
   }
 }
 
+namespace {
+
+void CheckTemplateIsPrefix(const HeadModel& model, const Mesh& template_mesh) {
+  if (template_mesh.num_vertices() > model.neutral.num_vertices()) {
+    ThrowExpected("template",
+                  "at most the head's " + std::to_string(model.neutral.num_vertices()) +
+                      " vertices (a prefix of the head)",
+                  std::to_string(template_mesh.num_vertices()));
+  }
+}
+
+// The neutral plus the identity modes, each at N(0, sigma) from `person`.
+Points DrawIdentity(const HeadModel& model, double sigma, Random* person) {
+  Points head = model.neutral.positions;
+  for (const Points& mode : model.identity_modes) head += (sigma * person->Normal()) * mode;
+  return head;
+}
+
+Eigen::Vector3d DrawAxisScale(double max_anisotropy, Random* person) {
+  Eigen::Vector3d axis_scale;
+  for (int c = 0; c < 3; ++c)
+    axis_scale(c) = person->Uniform(1.0 - max_anisotropy, 1.0 + max_anisotropy);
+  return axis_scale;
+}
+
+// The scanner's options for a head: it has its own scalp, ears and neck, so hair and shoulders
+// would float off it; no random turn about an arbitrary axis.
+CaseOptions HeadScanOptions() {
+  CaseOptions options;
+  options.distractors.scalp = false;
+  options.distractors.hair = false;
+  options.distractors.ears = false;
+  options.distractors.neck = false;
+  options.distractors.shoulders = false;
+  options.max_rotation_deg = 0.0;
+  return options;
+}
+
+// The scene of `head` (the model's topology and units), skin from the seed.
+FaceScene HeadScene(const Mesh& head, const std::string& model_unit, std::uint64_t seed) {
+  MeshFrameOptions mesh_frame;
+  mesh_frame.unit = model_unit;
+  mesh_frame.frame = "axes";
+  return MeshFaceScene(head, mesh_frame, FaceColorMode::kSkin, SynthSkin(seed));
+}
+
+// `scene` scanned; the truth cut to the template's vertices.
+ScanCase ScanHead(const FaceScene& scene, const Mesh& template_mesh, const CaseOptions& options,
+                  std::uint64_t seed, int frame) {
+  ScanCase scan_case = MakeScanCase(scene, options, seed, frame);
+  const int n = template_mesh.num_vertices();
+  Mesh& truth = scan_case.ground_truth;
+  truth.positions.conservativeResize(n, 3);
+  truth.colors.conservativeResize(n, 3);
+  if (truth.has_uvs()) truth.uvs.conservativeResize(n, 2);
+  truth.triangles = template_mesh.triangles;
+  scan_case.ground_truth_visible.resize(n);
+  return scan_case;
+}
+
+}  // namespace
+
 HeadCase MakeHeadCase(const HeadModel& model, const Mesh& template_mesh, std::uint64_t seed,
                       const HeadCaseOptions& options) {
   options.Check();
-  const int template_vertices = template_mesh.num_vertices();
-  if (template_vertices > model.neutral.num_vertices()) {
-    ThrowExpected("template", "at most the head's " + std::to_string(model.neutral.num_vertices()) +
-                                  " vertices (a prefix of the head)",
-                  std::to_string(template_vertices));
-  }
+  CheckTemplateIsPrefix(model, template_mesh);
   Random person(seed, kPersonStream);
   Mesh head = model.neutral;
-  for (const Points& mode : model.identity_modes) {
-    head.positions += (options.identity_sigma * person.Normal()) * mode;
-  }
+  head.positions = DrawIdentity(model, options.identity_sigma, &person);
   std::ostringstream description;
   description << model.identity_modes.size() << " modes at N(0, " << options.identity_sigma << ")";
   if (!model.expressions.empty() && person.Uniform() < options.expression_probability) {
@@ -126,25 +183,11 @@ HeadCase MakeHeadCase(const HeadModel& model, const Mesh& template_mesh, std::ui
       description << " " << model.expression_names[e] << ":" << weight;
     }
   }
-  Eigen::Vector3d axis_scale;
-  for (int c = 0; c < 3; ++c) {
-    axis_scale(c) = person.Uniform(1.0 - options.max_anisotropy, 1.0 + options.max_anisotropy);
-  }
+  const Eigen::Vector3d axis_scale = DrawAxisScale(options.max_anisotropy, &person);
   head.positions = head.positions * axis_scale.asDiagonal();
   description << ", axis scales " << axis_scale.x() << " " << axis_scale.y() << " " << axis_scale.z();
 
-  MeshFrameOptions frame;
-  frame.unit = options.model_unit;
-  frame.frame = "axes";
-  const FaceScene scene = MeshFaceScene(head, frame, FaceColorMode::kSkin, SynthSkin(seed));
-  CaseOptions case_options;
-  // The head has its own scalp, ears and neck; hair and shoulders would float off it.
-  case_options.distractors.scalp = false;
-  case_options.distractors.hair = false;
-  case_options.distractors.ears = false;
-  case_options.distractors.neck = false;
-  case_options.distractors.shoulders = false;
-  case_options.max_rotation_deg = 0.0;
+  CaseOptions case_options = HeadScanOptions();
   case_options.max_yaw_deg = options.max_yaw_deg;
   case_options.max_pitch_deg = options.max_pitch_deg;
   case_options.max_roll_deg = options.max_roll_deg;
@@ -155,19 +198,79 @@ HeadCase MakeHeadCase(const HeadModel& model, const Mesh& template_mesh, std::ui
   HeadCase result;
   result.head = head.positions;
   result.axis_scale = axis_scale;
-  result.scan_case = MakeScanCase(scene, case_options, seed);
-  Mesh& truth = result.scan_case.ground_truth;
-  truth.positions.conservativeResize(template_vertices, 3);
-  truth.colors.conservativeResize(template_vertices, 3);
-  if (truth.has_uvs()) truth.uvs.conservativeResize(template_vertices, 2);
-  truth.triangles = template_mesh.triangles;
-  result.scan_case.ground_truth_visible.resize(template_vertices);
+  result.scan_case =
+      ScanHead(HeadScene(head, options.model_unit, seed), template_mesh, case_options, seed, 0);
   const auto& turn = result.scan_case.parameters["pose"]["yaw_pitch_roll_deg"];
   description << ", yaw/pitch/roll " << turn[0].get<double>() << " " << turn[1].get<double>() << " "
               << turn[2].get<double>() << " deg, " << case_options.unit;
   result.description = description.str();
   result.scan_case.parameters["face"]["head"] = result.description;
   return result;
+}
+
+void WriteHeadSequence(const std::string& dir, const HeadModel& model, const Mesh& template_mesh,
+                       const ExpressionRamps& ramps, int frames, double fps, double head_motion_deg,
+                       std::uint64_t seed, const HeadCaseOptions& options) {
+  options.Check();
+  CheckTemplateIsPrefix(model, template_mesh);
+  if (frames < 2 || frames > 100000)
+    ThrowExpected("frames", "a frame count in [2, 100000]", std::to_string(frames));
+  if (!(fps > 0.0 && fps <= 10000.0))
+    ThrowExpected("fps", "a rate in (0, 10000]", std::to_string(fps));
+  if (!(head_motion_deg >= 0.0 && head_motion_deg <= 45.0)) {
+    ThrowExpected("head_motion_deg", "an angle in [0, 45] degrees",
+                  std::to_string(head_motion_deg));
+  }
+  ExpressionWeights ends;
+  for (const auto& [name, keys] : ramps) ends[name] = *std::max_element(keys.begin(), keys.end());
+  CheckExpressionWeights(ends, "expression ramps", &model.expression_names);
+  Random person(seed, kPersonStream);
+  const Points identity = DrawIdentity(model, options.identity_sigma, &person);
+  const Eigen::Vector3d axis_scale = DrawAxisScale(options.max_anisotropy, &person);
+  // The head is placed (and its skin laid out) from the person at rest, so only the face moves
+  // between frames.
+  Mesh rest = model.neutral;
+  rest.positions = identity * axis_scale.asDiagonal();
+  const FaceScene rest_scene = HeadScene(rest, options.model_unit, seed);
+  nlohmann::json frame_list = nlohmann::json::array();
+  for (int f = 0; f < frames; ++f) {
+    const double t = static_cast<double>(f) / (frames - 1);
+    Mesh head = model.neutral;
+    head.positions = identity;
+    const ExpressionWeights weights = ExpressionsAlongRamps(ramps, t);
+    for (const auto& [name, w] : weights) {
+      const auto e = std::find(model.expression_names.begin(), model.expression_names.end(), name);
+      head.positions += w * model.expressions[e - model.expression_names.begin()];
+    }
+    head.positions = head.positions * axis_scale.asDiagonal();
+    CaseOptions case_options = HeadScanOptions();
+    case_options.max_yaw_deg = case_options.max_pitch_deg = case_options.max_roll_deg = 0.0;
+    case_options.head_turn_deg =
+        Eigen::Vector3d(head_motion_deg * std::sin(2 * M_PI * t),
+                        0.5 * head_motion_deg * std::sin(4 * M_PI * t), 0.0);
+    case_options.unit = "mm";
+    FaceScene scene = rest_scene;
+    scene.face.positions = head.positions;
+    ScanCase scan_case = ScanHead(scene, template_mesh, case_options, seed, f);
+    char name[32];
+    std::snprintf(name, sizeof(name), "frame_%05d", f);
+    scan_case.parameters["time_s"] = f / fps;
+    scan_case.parameters["face"]["expression"] = nlohmann::json(weights);
+    WriteScanCase((std::filesystem::path(dir) / name).string(), scan_case, "ply");
+    frame_list.push_back(
+        {{"folder", name}, {"time_s", f / fps}, {"expression", nlohmann::json(weights)}});
+  }
+  nlohmann::json ramps_json = nlohmann::json::object();
+  for (const auto& [name, keys] : ramps) ramps_json[name] = keys;
+  const nlohmann::json sequence = {{"frames", frames},
+                                   {"fps", fps},
+                                   {"seed", seed},
+                                   {"head_motion_deg", head_motion_deg},
+                                   {"ramps", ramps_json},
+                                   {"axis_scale", {axis_scale.x(), axis_scale.y(), axis_scale.z()}},
+                                   {"frame_list", frame_list}};
+  WriteFileAtomically((std::filesystem::path(dir) / "sequence.json").string(),
+                      sequence.dump(2) + "\n");
 }
 
 }  // namespace facefit

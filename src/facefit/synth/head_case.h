@@ -75,4 +75,15 @@ struct HeadCase {
 HeadCase MakeHeadCase(const HeadModel& model, const Mesh& template_mesh, std::uint64_t seed,
                       const HeadCaseOptions& options = HeadCaseOptions());
 
+// A 4D sequence of one person of the head model (identity and anisotropic scale from `seed` as
+// in MakeHeadCase, no random expressions, facing the camera in millimetres): `frames` scans
+// (>= 2) whose expression weights follow `ramps` (ParseExpressionRamps with the model's
+// expression_names; from the first frame to the last), the head turning by yaw head_motion_deg
+// sin(2 pi t) and pitch head_motion_deg / 2 sin(4 pi t), fresh scanner noise per frame, written
+// as synth-sequence writes (dir/frame_NNNNN/ scan and ground truth for the template, the head's
+// prefix; dir/sequence.json). Throws InputError for unknown names or invalid arguments.
+void WriteHeadSequence(const std::string& dir, const HeadModel& model, const Mesh& template_mesh,
+                       const ExpressionRamps& ramps, int frames, double fps, double head_motion_deg,
+                       std::uint64_t seed, const HeadCaseOptions& options = HeadCaseOptions());
+
 }  // namespace facefit
