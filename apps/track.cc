@@ -359,8 +359,8 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
         const double index_seconds = index_clock.Seconds();
         const Stopwatch rigid_clock;
         const double size = state.pose.scale * template_radius;
-        const Sim3 motion = RigidUpdate(state.positions, template_mesh.triangles, index,
-                                        options.next, size, options.rigid_iterations);
+        Sim3 motion = RigidUpdate(state.positions, template_mesh.triangles, index, options.next,
+                                  size, options.rigid_iterations);
         pose = motion * state.pose;
         Points initial = motion.Apply(state.positions);
         auto session =
@@ -380,6 +380,7 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
           anchored = StartMisfit(*session, index, rest, anchor, tau) <
                      StartMisfit(*session, index, rest, initial, tau);
           if (anchored) {
+            motion = anchor_motion;
             pose = anchor_pose;
             initial = anchor;
             session = std::make_unique<FitSession>(template_mesh, pose, options.next, state.system);
