@@ -18,6 +18,10 @@
 //                   up to 10, units mm/cm/m), the ICT neutral as template; truth by least squares
 //                   over the template's vertices. Also scored by the pose penalty: the fit's mean
 //                   vertex error from the configuration's pose minus the same fit's from the truth.
+//   face_capture    face-only captures in an unknown frame: the head set's scans cut to a ball
+//                   around the face (as BU-3DFE and Spacetime Faces crop them: forehead to chin,
+//                   no scalp, ears or neck) and turned by a uniformly random rotation (a camera's
+//                   frame, no prior on which way is up); scored as the head set.
 // Success: rotation error < 2 deg, scale error < 2 %, error of the template's centroid < 2 % of
 // the face width (x extent of the template), all against the truth above.
 
@@ -44,6 +48,7 @@
 #include "apps/flags_fit.h"
 #include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
+#include "facefit/mesh/topology.h"
 #include "facefit/pipeline/align.h"
 #include "facefit/pipeline/fit.h"
 #include "facefit/pipeline/pose_refine.h"
@@ -56,9 +61,10 @@
 #include "solvers/closed_form/umeyama.h"
 
 DEFINE_int32(bench_align_per_set, 16, "Cases per case set (>= 1).");
-DEFINE_string(bench_align_sets, "synth_mean,synth_identity,ict,simpop,head",
-              "Comma-separated case sets. Options are: synth_mean|synth_identity|ict|simpop|head "
-              "(ict, simpop and head need the shared data folder).");
+DEFINE_string(bench_align_sets, "synth_mean,synth_identity,ict,simpop,head,face_capture",
+              "Comma-separated case sets. Options are: "
+              "synth_mean|synth_identity|ict|simpop|head|face_capture (ict, simpop, head and "
+              "face_capture need the shared data folder).");
 DEFINE_string(bench_align_configs, "all",
               "Comma-separated configurations to score, or 'all'. Options are: default|ceres|"
               "point_to_point|loss_none|loss_cauchy|loss_soft_l1|loss_arctan|loss_tukey|"
@@ -250,15 +256,18 @@ class CaseSource {
         }
         std::sort(names.begin(), names.end());
         ict_faces_ = names;
-      } else if (set == "head") {
+      } else if (set == "head" || set == "face_capture") {
         if (data_dir.empty()) {
-          std::cout << "note: no shared data folder, set head skipped\n";
+          std::cout << "note: no shared data folder, set " << set << " skipped\n";
           continue;
         }
         if (ict_template_.num_vertices() == 0) {
           ict_template_ = ReadMesh(data_dir + "/ict-face/neutral.obj");
         }
-        head_model_ = std::make_unique<HeadModel>(ReadHeadModel(data_dir + "/ict-head"));
+        if (head_model_ == nullptr) {
+          head_model_ = std::make_unique<HeadModel>(ReadHeadModel(data_dir + "/ict-head"));
+          face_core_ = MakeVerdictTemplate(ict_template_, VerdictOptions()).core;
+        }
       } else if (set == "simpop") {
         if (data_dir.empty()) {
           std::cout << "note: no shared data folder, set simpop skipped\n";
@@ -272,11 +281,57 @@ class CaseSource {
           simpop_faces_.push_back(name.str());
         }
       } else {
-        ThrowExpected("--bench_align_sets", "names among synth_mean|synth_identity|ict|simpop|head",
+        ThrowExpected("--bench_align_sets",
+                      "names among synth_mean|synth_identity|ict|simpop|head|face_capture",
                       "'" + set + "'");
       }
       sets_.push_back(set);
     }
+  }
+
+  // face_capture: keeps the scan's triangles inside a ball around the true face's core (the
+  // verdict's core: nose, eyes, mouth) of 1.35 times the core's own radius, which reaches from
+  // the forehead to the chin; then turns scan and truth by a uniformly random rotation.
+  static void CutToTheFaceInACameraFrame(const std::vector<bool>& face_core, ScanCase* scan_case,
+                                         Random* random) {
+    const Points& truth = scan_case->ground_truth.positions;
+    Eigen::RowVector3d centre = Eigen::RowVector3d::Zero();
+    int core = 0;
+    for (int i = 0; i < truth.rows(); ++i) {
+      if (!face_core[i]) continue;
+      centre += truth.row(i);
+      ++core;
+    }
+    centre /= core;
+    double core_radius = 0.0;
+    for (int i = 0; i < truth.rows(); ++i) {
+      if (face_core[i]) core_radius = std::max(core_radius, (truth.row(i) - centre).norm());
+    }
+    constexpr double kBallOverCore = 1.35;
+    Mesh& scan = scan_case->scan;
+    std::vector<bool> inside(scan.num_vertices());
+    for (int i = 0; i < scan.num_vertices(); ++i) {
+      inside[i] = (scan.positions.row(i) - centre).norm() < kBallOverCore * core_radius;
+    }
+    Mesh cut;
+    cut.positions = scan.positions;
+    std::vector<int> kept;
+    for (int f = 0; f < scan.num_triangles(); ++f) {
+      const auto t = scan.triangles.row(f);
+      if (inside[t(0)] && inside[t(1)] && inside[t(2)]) kept.push_back(f);
+    }
+    cut.triangles.resize(static_cast<int>(kept.size()), 3);
+    for (size_t k = 0; k < kept.size(); ++k) cut.triangles.row(k) = scan.triangles.row(kept[k]);
+    Mesh cleaned = RemoveDegenerateAndUnreferenced(cut).mesh;
+    scan.positions = std::move(cleaned.positions);
+    scan.triangles = std::move(cleaned.triangles);
+    // Four standard normals, normalised: a quaternion uniform on the 3-sphere, so a rotation
+    // uniform over SO(3).
+    Eigen::Vector4d q;
+    for (int k = 0; k < 4; ++k) q(k) = random->Normal();
+    const Eigen::Matrix3d turn = Eigen::Quaterniond(q.normalized()).toRotationMatrix();
+    scan.positions = scan.positions * turn.transpose();
+    scan_case->ground_truth.positions = scan_case->ground_truth.positions * turn.transpose();
   }
 
   int size() const { return per_set_ * static_cast<int>(sets_.size()); }
@@ -295,9 +350,10 @@ class CaseSource {
     BenchCase c;
     c.set = set;
     ScanCase scan_case;
-    if (set == "head") {
+    if (set == "head" || set == "face_capture") {
       HeadCase head = MakeHeadCase(*head_model_, ict_template_, seed);
       scan_case = std::move(head.scan_case);
+      if (set == "face_capture") CutToTheFaceInACameraFrame(face_core_, &scan_case, &random);
       c.template_mesh = &ict_template_;
       c.name = set + "/" + std::to_string(i);
       c.description = head.description;
@@ -345,6 +401,7 @@ class CaseSource {
   std::vector<std::string> sets_;
   std::unique_ptr<FaceModel> model_;
   std::unique_ptr<HeadModel> head_model_;
+  std::vector<bool> face_core_;  // The ICT template's core (face_capture's ball).
   Mesh synth_template_, ict_template_, simpop_template_;
   std::vector<std::string> ict_faces_, simpop_faces_;
 };
@@ -498,21 +555,24 @@ void DemoFace(const std::string& data_dir, const std::vector<Config>& configs) {
   }
 }
 
-// The head set's table: what each configuration's pose costs the fit.
-void PrintPosePenalty(const std::vector<Config>& configs,
+// The sets made from whole heads of other people, scored by the pose penalty.
+bool IsPenaltySet(const std::string& set) { return set == "head" || set == "face_capture"; }
+
+// A penalty set's table: what each configuration's pose costs the fit.
+void PrintPosePenalty(const std::string& set, const std::vector<Config>& configs,
                       const std::vector<std::vector<Outcome>>& outcomes,
                       const std::vector<std::string>& case_sets,
                       const std::vector<double>& scan_vertices,
                       const std::vector<double>& truth_fit_errors) {
   std::vector<double> truth_errors, vertices;
   for (size_t i = 0; i < case_sets.size(); ++i) {
-    if (case_sets[i] != "head") continue;
+    if (case_sets[i] != set) continue;
     truth_errors.push_back(truth_fit_errors[i]);
     vertices.push_back(scan_vertices[i]);
   }
   if (truth_errors.empty()) return;
-  std::cout << "\nWhole heads (" << truth_errors.size() << " cases, scans of "
-            << Fixed(Median(vertices) / 1000.0, 0)
+  std::cout << (set == "head" ? "\nWhole heads (" : "\nFace-only captures in a random frame (")
+            << truth_errors.size() << " cases, scans of " << Fixed(Median(vertices) / 1000.0, 0)
             << "k vertices, median): the fit (the fit flags' options) from each configuration's "
                "pose. Pose penalty = its mean vertex error minus the same fit's from the true "
                "similarity ("
@@ -526,7 +586,7 @@ void PrintPosePenalty(const std::vector<Config>& configs,
     std::vector<double> penalty, error, rotation, seconds;
     int over_1mm = 0, under_2deg = 0, flagged_bad = 0, flagged_good = 0;
     for (size_t i = 0; i < case_sets.size(); ++i) {
-      if (case_sets[i] != "head") continue;
+      if (case_sets[i] != set) continue;
       const Outcome& o = outcomes[k][i];
       penalty.push_back(o.pose_penalty_mm);
       error.push_back(o.fit_error_mm);
@@ -590,7 +650,7 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     generation_seconds += generation_stopwatch.Seconds();
     case_sets.push_back(c.set);
     scan_vertices.push_back(c.scan.num_vertices());
-    const bool penalty = c.set == "head";
+    const bool penalty = IsPenaltySet(c.set);
     const double truth_fit_error = penalty ? FitErrorMm(c, c.truth, fit_options) : NAN;
 
     for (size_t k = 0; k < configs.size(); ++k) {
@@ -700,7 +760,9 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
               << identifiability.size() << ".\n";
   }
 
-  PrintPosePenalty(configs, outcomes, case_sets, scan_vertices, truth_fit_errors);
+  for (const char* set : {"head", "face_capture"}) {
+    PrintPosePenalty(set, configs, outcomes, case_sets, scan_vertices, truth_fit_errors);
+  }
 
   // Speed on the ICT set: the 9.4k-vertex ICT template on ~100k-vertex scans.
   for (size_t k = 0; k < configs.size(); ++k) {

@@ -4,6 +4,7 @@
 // run.
 
 #include <gflags/gflags.h>
+#include <glog/logging.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -14,10 +15,12 @@
 #include <vector>
 
 #include "apps/command.h"
+#include "apps/flags_common.h"
 #include "apps/flags_track.h"
 #include "apps/run_self.h"
 #include "apps/scan_fit.h"
 #include "apps/track.h"
+#include "facefit/geometry/closest_point.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/synth/head_case.h"
 #include "facefit/util/atomic_file.h"
@@ -41,6 +44,11 @@ DEFINE_string(bench_track_head_model, "",
 DEFINE_string(bench_track_template, "",
               "With --bench_track_head_model: the template, whose vertices are the head's first "
               "ones (e.g. ict-face/neutral.obj for ict-head).");
+DEFINE_string(bench_track_capture, "",
+              "Track a real capture instead: its frames in this order, comma-separated mesh files "
+              "of one topology (e.g. spacetime-faces' neutral.ply,smile.ply,disgust.ply,"
+              "surprise.ply), with --bench_track_template; scored by how far each tracked vertex "
+              "lies from where its barycentric position on the first frame moved.");
 DEFINE_string(bench_track_work_dir, "",
               "Folder for the sequence and outputs (kept). Default: a temporary folder, removed.");
 
@@ -51,6 +59,125 @@ namespace fs = std::filesystem;
 
 double MeanError(const Points& fitted, const Points& truth) {
   return (fitted - truth).rowwise().norm().mean();
+}
+
+// Mean, median and 90th percentile of `values` (not empty).
+struct Spread {
+  double mean = 0.0, median = 0.0, p90 = 0.0;
+};
+Spread SpreadOf(std::vector<double> values) {
+  CHECK(!values.empty());
+  Spread spread;
+  for (const double v : values) spread.mean += v / values.size();
+  std::sort(values.begin(), values.end());
+  spread.median = values[values.size() / 2];
+  spread.p90 = values[std::min(values.size() - 1, static_cast<size_t>(0.9 * values.size()))];
+  return spread;
+}
+
+// A real capture whose frames share one topology has no ground truth for the template, but it
+// has its own correspondence: the point at barycentric b of triangle f on the first frame is
+// at b of triangle f on frame k. A template vertex that the first frame's fit put there should
+// follow it. Measured on the template vertices whose closest point on the first frame is off
+// its boundary and within three times the median closest-point distance (the rest of the
+// template, e.g. ears and neck on a face-only capture, has no scan under it).
+struct CaptureScore {
+  Spread correspondence;  // |fitted vertex - its moved barycentric point|, scan units.
+  double surface = 0.0;   // Mean distance of the measured vertices to the frame's surface.
+};
+class CaptureCorrespondence {
+ public:
+  CaptureCorrespondence(const Mesh& first_frame, const Points& first_fit) {
+    const SurfaceIndex surface(first_frame);
+    anchors_ = surface.ClosestAll(first_fit);
+    std::vector<double> distances;
+    for (const SurfacePoint& a : anchors_) distances.push_back(a.distance);
+    const double bound = 3.0 * SpreadOf(distances).median;
+    for (size_t i = 0; i < anchors_.size(); ++i) {
+      if (!anchors_[i].on_boundary && anchors_[i].distance <= bound) {
+        measured_.push_back(static_cast<int>(i));
+      }
+    }
+  }
+  int measured() const { return static_cast<int>(measured_.size()); }
+  CaptureScore Score(const Mesh& frame, const Points& fit) const {
+    const SurfaceIndex surface(frame);
+    std::vector<double> errors;
+    CaptureScore score;
+    for (const int i : measured_) {
+      const SurfacePoint& a = anchors_[i];
+      Eigen::Vector3d moved = Eigen::Vector3d::Zero();
+      for (int c = 0; c < 3; ++c) {
+        moved += a.barycentric(c) * frame.positions.row(frame.triangles(a.triangle, c)).transpose();
+      }
+      const Eigen::Vector3d vertex = fit.row(i).transpose();
+      errors.push_back((vertex - moved).norm());
+      score.surface += surface.Closest(vertex).distance / measured_.size();
+    }
+    score.correspondence = SpreadOf(errors);
+    return score;
+  }
+
+ private:
+  std::vector<SurfacePoint> anchors_;  // Per template vertex, on the first frame.
+  std::vector<int> measured_;
+};
+
+// bench-track --bench_track_capture: tracks the capture's frames, then fits each from scratch,
+// both scored by CaptureCorrespondence against the first frame's fit.
+void BenchCapture(const std::string& template_path, const TrackOptions& options,
+                  const ScanFitOptions& alone_options, const fs::path& work) {
+  const std::vector<std::string> frames =
+      SplitList(FLAGS_bench_track_capture, "--bench_track_capture", {});
+  if (frames.size() < 2) {
+    ThrowExpected("--bench_track_capture", "at least two frames", std::to_string(frames.size()));
+  }
+  std::vector<Mesh> meshes;
+  for (const std::string& frame : frames) {
+    meshes.push_back(ReadMesh(frame));
+    if (meshes.back().num_vertices() != meshes[0].num_vertices() ||
+        meshes.back().triangles != meshes[0].triangles) {
+      ThrowExpected("--bench_track_capture", "frames of one topology (those of " + frames[0] + ")",
+                    frame + " with " + std::to_string(meshes.back().num_vertices()) +
+                        " vertices and other triangles");
+    }
+  }
+  const Mesh template_mesh = ReadMesh(template_path);
+  const std::string out = (work / "track").string();
+  const TrackSummary summary = TrackSequence(template_mesh, template_path, frames, out, options);
+  std::vector<Points> tracked;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    tracked.push_back(ReadMesh(FramePath(out, static_cast<int>(k), "obj")).positions);
+  }
+  const CaptureCorrespondence correspondence(meshes[0], tracked[0]);
+  std::printf(
+      "\nfacefit bench-track: the capture %s (%zu frames of %d vertices, one topology), "
+      "%d-vertex template; tracked (--track_iterations=%d, --track_rigid_iterations=%d, "
+      "--track_reanchor=%s) against a fit of every frame from scratch. Correspondence error: "
+      "how far a tracked vertex lies from where its barycentric point on the first frame moved, "
+      "over the %d template vertices on the first frame's surface; surface: their mean distance "
+      "to the frame. Scan units.\n\n",
+      FLAGS_bench_track_capture.c_str(), frames.size(), meshes[0].num_vertices(),
+      template_mesh.num_vertices(), options.next.schedule.iterations_per_stage,
+      options.rigid_iterations, options.reanchor ? "true" : "false", correspondence.measured());
+  std::printf(
+      "| frame | tracked: correspondence mean | median | p90 | surface | from scratch: "
+      "correspondence mean | median | p90 | surface | from scratch verdict |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n");
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const CaptureScore track_score = correspondence.Score(meshes[k], tracked[k]);
+    const ScanFit alone = AlignAndFitScan(template_mesh, meshes[k], alone_options);
+    const CaptureScore alone_score =
+        correspondence.Score(meshes[k], alone.run.fit.fitted.positions);
+    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %s |\n",
+                fs::path(frames[k]).filename().c_str(), track_score.correspondence.mean,
+                track_score.correspondence.median, track_score.correspondence.p90,
+                track_score.surface, alone_score.correspondence.mean,
+                alone_score.correspondence.median, alone_score.correspondence.p90,
+                alone_score.surface, alone.verdict.value("status", std::string("?")).c_str());
+  }
+  std::printf("\ntracked: %.2f frames/s wall (loading, pairs, solves, outputs)\n",
+              summary.frames / summary.seconds);
 }
 
 int RunBenchTrack(const std::vector<std::string>& positional) {
@@ -68,9 +195,18 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
                 : fs::path(FLAGS_bench_track_work_dir);
   MakeDirectories(work.string());
   const bool head = !FLAGS_bench_track_head_model.empty();
-  if (head != !FLAGS_bench_track_template.empty()) {
+  if (FLAGS_bench_track_capture.empty() && head != !FLAGS_bench_track_template.empty()) {
     ThrowExpected("--bench_track_head_model and --bench_track_template", "both or neither",
                   head ? "no template" : "a template without a head model");
+  }
+  if (!FLAGS_bench_track_capture.empty()) {
+    if (FLAGS_bench_track_template.empty() || head) {
+      ThrowExpected("--bench_track_capture", "--bench_track_template and no head model",
+                    head ? "--bench_track_head_model too" : "no template");
+    }
+    BenchCapture(FLAGS_bench_track_template, options, alone_options, work);
+    if (temporary) fs::remove_all(work);
+    return 0;
   }
   std::string template_path = (work / "template.obj").string();
   std::string source;
@@ -159,6 +295,7 @@ FACEFIT_REGISTER_COMMAND("bench-track",
                          "Benchmark tracking: error per frame, drift and speed against fresh fits",
                          "[--bench_track_frames=30] [--bench_track_resolution=2000] "
                          "[--bench_track_expression=NAME:W0:W1,...] [--bench_track_head_model=DIR "
+                         "--bench_track_template=T] [--bench_track_capture=F0,F1,... "
                          "--bench_track_template=T] [--track_iterations=5] [...]",
                          {"cmd_bench_track.cc", "flags_track.cc", "flags_fit.cc", "flags_sicp.cc",
                           "flags_loss.cc", "rig_unit", "fps"},

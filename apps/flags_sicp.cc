@@ -16,7 +16,8 @@ DEFINE_string(init, "global",
               "starting poses over rotations, scales and positions, the best refined).");
 DEFINE_double(init_max_rotation_deg, 30.0,
               "--init=global: largest rotation (degrees, [0, 180]) between the template's and "
-              "the scan's frames that the starting rotations cover.");
+              "the scan's frames that the starting rotations cover; a range scan facing further "
+              "away (a camera's frame) is searched about its facing at any roll.");
 DEFINE_bool(estimate_scale, true,
             "Estimate the scale. --noestimate_scale: rigid ICP with the scale fixed at 1 (the "
             "template's units taken to be the scan's), the paper's plain-ICP baseline.");

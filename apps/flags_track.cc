@@ -20,6 +20,11 @@ DEFINE_bool(track_reanchor, false,
             "pose) instead of the previous fit when it meets the frame better (re-anchoring, "
             "against drift).");
 
+DEFINE_bool(track_realign_suspect, false,
+            "Frames after the first: when the verdict calls a tracked fit suspect, align and fit "
+            "the frame afresh (as the first frame) and keep that fit when its verdict is ok or it "
+            "meets the frame better.");
+
 namespace facefit::app {
 
 TrackOptions TrackOptionsFromFlags() {
@@ -43,6 +48,7 @@ TrackOptions TrackOptionsFromFlags() {
   options.next.schedule.iterations_per_stage = FLAGS_track_iterations;
   options.rigid_iterations = FLAGS_track_rigid_iterations;
   options.reanchor = FLAGS_track_reanchor;
+  options.realign_suspect = FLAGS_track_realign_suspect;
   options.fps = FLAGS_fps;
   options.metres_per_unit = RigMetresPerUnitFromFlags();
   return options;

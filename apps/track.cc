@@ -330,6 +330,8 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
               frames.front().c_str(), template_path.c_str(), template_mesh.num_vertices(),
               start > 0 ? (", resuming at frame " + std::to_string(start)).c_str() : "");
 
+  ScanFitOptions quiet_first = options.first;  // Realigned frames print one progress line.
+  quiet_first.print = false;
   const Stopwatch clock;
   for (int k = start; k < static_cast<int>(frames.size()); ++k) {
     const Stopwatch frame_clock;
@@ -387,7 +389,13 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
           }
         }
         const double rigid_seconds = rigid_clock.Seconds();
-        fit = session->Fit(index, &initial);
+        std::string tracked_failure;  // Why the tracked fit could not be made, if it could not.
+        try {
+          fit = session->Fit(index, &initial);
+        } catch (const InputError& error) {
+          if (!options.realign_suspect) throw;
+          tracked_failure = error.what();
+        }
         record["index_seconds"] = index_seconds;
         const Eigen::AngleAxisd turn(motion.rotation);
         record["temporal"] = {
@@ -398,8 +406,31 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
             {"rigid_rotation_deg", turn.angle() * 180.0 / M_PI},
             {"rigid_translation", motion.translation.norm()},
             {"shell_iterations", options.next.schedule.iterations_per_stage}};
-        verdict = VerdictToJson(JudgeFit(template_mesh, judged, pose, fit, "", verdict_options),
-                                verdict_options);
+        if (tracked_failure.empty()) {
+          verdict = VerdictToJson(JudgeFit(template_mesh, judged, pose, fit, "", verdict_options),
+                                  verdict_options);
+        }
+        if (options.realign_suspect && (!tracked_failure.empty() || verdict.at("status") != "ok")) {
+          ScanFit fresh = AlignAndFitScan(template_mesh, scan, quiet_first);
+          const bool fresh_ok = fresh.verdict.at("status") == "ok";
+          const bool taken = !tracked_failure.empty() || fresh_ok ||
+                             (fresh.run.fit.accepted_fraction >= fit.accepted_fraction &&
+                              fresh.run.fit.rms < fit.rms);
+          record["temporal"]["realigned"] = {{"taken", taken},
+                                             {"fresh_status", fresh.verdict.at("status")}};
+          if (tracked_failure.empty()) {
+            record["temporal"]["realigned"]["tracked_verdict"] = verdict;
+          } else {
+            record["temporal"]["realigned"]["tracked_error"] = tracked_failure;
+          }
+          if (taken) {
+            pose = fresh.align.scan_from_template;
+            record["alignment"] = fresh.alignment;
+            record["temporal"]["start"] = "full alignment and fit (the tracked fit was suspect)";
+            verdict = fresh.verdict;
+            fit = std::move(fresh.run.fit);
+          }
+        }
       }
       WriteMesh(FramePath(out_dir, k, "obj"), fit.fitted);
       Advance(pose, fit.fitted.positions, diagonal, fit.rms, &state);
@@ -435,6 +466,11 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
     if (record.contains("rms")) {
       std::printf(", rms %.4g, %.1f%% paired", record["rms"].get<double>(),
                   100.0 * record["accepted_fraction"].get<double>());
+    }
+    if (record.contains("temporal") && record["temporal"].contains("realigned")) {
+      std::printf(record["temporal"]["realigned"]["taken"].get<bool>()
+                      ? " (tracked fit suspect: realigned)"
+                      : " (tracked fit suspect: a fresh alignment did no better)");
     }
     std::printf("; %.2f frames/s, ETA %s\n", rate, FormatClock(left / rate).c_str());
     std::fflush(stdout);

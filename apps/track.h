@@ -31,6 +31,12 @@ struct TrackOptions {
   // Re-anchoring: start each frame from the first frame's fit (under the frame's pose) instead of
   // the previous fit when its closest-point misfit on the frame is lower. Default false.
   bool reanchor = false;
+  // A frame whose tracked fit the verdict calls suspect, or that cannot be fitted from the
+  // previous fit at all (a jump the rigid update cannot follow, a cut in the recording), is
+  // aligned and fitted afresh, as the first frame is; the fresh fit is kept when the tracked one
+  // failed, when its verdict is ok, or when both are suspect and it meets the frame better
+  // (lower RMS over at least as many accepted pairs). Default false.
+  bool realign_suspect = false;
   double fps = 25.0;               // Of the glb's animation, > 0.
   double metres_per_unit = 0.001;  // The glb's scale.
   bool resume = false;             // Continue after the last complete frame in out_dir.

@@ -25,7 +25,8 @@
 #                 100k-point scans, 1 and 2 at a time; throughput, overhead, memory per job.
 #   8. tracking   `facefit bench-track`: a 50-frame synthetic sequence (jaw 0 -> 1 -> 0, smiling)
 #                 tracked with configs/tracking.flags against a fit of every frame from scratch;
-#                 with ../shared, 50 frames of a whole head (ict-head) on the ICT template.
+#                 with ../shared, 50 frames of a whole head (ict-head) on the ICT template and
+#                 the real 4-frame capture of spacetime-faces (correspondence error).
 # 9-11 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
 # library only) for the tables and the power-law fits.
 #
@@ -147,6 +148,15 @@ if [[ -d "$data_dir/ict-head" && -d "$data_dir/ict-face" ]]; then
     --flagfile=configs/tracking.flags
 else
   echo "whole-head sequence: skipped, $data_dir/ict-head is absent" > "$work/track_head.out"
+fi
+# ... and the real capture of spacetime-faces: neutral fitted, the three expressions tracked.
+if [[ -d "$data_dir/spacetime-faces" && -d "$data_dir/ict-face" ]]; then
+  capture="$data_dir/spacetime-faces"
+  run track_capture bench-track --bench_track_template="$data_dir/ict-face/neutral.obj" \
+    --bench_track_capture="$capture/neutral.ply,$capture/smile.ply,$capture/disgust.ply,$capture/surprise.ply" \
+    --flagfile=configs/tracking.flags
+else
+  echo "real capture: skipped, $data_dir/spacetime-faces is absent" > "$work/track_capture.out"
 fi
 fi
 
@@ -445,7 +455,7 @@ if sections_all:
     emit("## 8. Tracking (`facefit track`)")
     emit()
     # The per-frame progress lines of the tracked run stay in the log; the tables are the report.
-    for name in ("track.out", "track_head.out"):
+    for name in ("track.out", "track_head.out", "track_capture.out"):
         parts = text(name).split("facefit bench-track:", 1)
         emit("facefit bench-track:" + parts[1] if len(parts) == 2 else parts[0])
         emit()

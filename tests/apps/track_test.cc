@@ -5,11 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "facefit/io/gltf.h"
 #include "facefit/io/read_mesh.h"
@@ -159,6 +162,93 @@ TEST(TrackCli, UnreadableAndMixedUnitFramesAreSkippedAndReported) {
                                   "/nothing --out_dir=" + dir + "/x");
   EXPECT_EQ(none.exit_code, 2);
   EXPECT_NE(none.output.find("--frames"), std::string::npos) << none.output;
+}
+
+// A cut in the recording: frames 2 and 3 turned by 70 degrees about the vertical (the subject
+// turned away between frames), frame 4 back. The rigid update cannot follow such a jump, so
+// plain tracking loses frames 2 and 3; --track_realign_suspect aligns the frames after each cut
+// afresh (2 and 4; 3 follows 2) and every frame ends as accurate as the first.
+TEST(TrackCli, RealignSuspectRecoversFramesTheRigidUpdateCannotFollow) {
+  const std::string dir = testing::MakeTempDir("track_cut");
+  ASSERT_EQ(RunFacefit("synth-template --resolution=2000 --out_mesh=" + dir + "/t.obj").exit_code,
+            0);
+  const Outcome sequence = RunFacefit(
+      "synth-sequence --seed=5 --resolution=2000 --num_frames=5 --expression=jaw_open:0:0.2:0 "
+      "--out_dir=" +
+      dir + "/seq");
+  ASSERT_EQ(sequence.exit_code, 0) << sequence.output;
+  for (const char* name : {"frame_00002", "frame_00003"}) {
+    for (const char* file : {"scan.ply", "ground_truth.ply"}) {
+      const std::string path = dir + "/seq/" + name + "/" + file;
+      Mesh mesh = ReadMesh(path);
+      const Eigen::Matrix3d turn =
+          Eigen::AngleAxisd(70.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+      mesh.positions = mesh.positions * turn.transpose();
+      WriteMesh(path, mesh);
+    }
+  }
+  const Outcome plain = RunFacefit(Track(dir, dir + "/plain"));
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  const Outcome realigned = RunFacefit(Track(dir, dir + "/realigned", "--track_realign_suspect"));
+  ASSERT_EQ(realigned.exit_code, 0) << realigned.output;
+  EXPECT_NE(realigned.output.find("(tracked fit suspect: realigned)"), std::string::npos)
+      << realigned.output;
+  const nlohmann::json plain_metrics =
+      nlohmann::json::parse(testing::ReadFile(dir + "/plain/metrics.json"));
+  const nlohmann::json metrics =
+      nlohmann::json::parse(testing::ReadFile(dir + "/realigned/metrics.json"));
+  // The jump defeats plain tracking: the shell fit from the previous fit finds no pair.
+  EXPECT_EQ(plain_metrics.at("frames").at(2).at("status"), "skipped");
+  EXPECT_EQ(plain_metrics.at("frames").at(3).at("status"), "skipped");
+  double first = 0.0;
+  for (int k = 0; k < 5; ++k) {
+    SCOPED_TRACE("frame " + std::to_string(k));
+    char name[32];
+    std::snprintf(name, sizeof(name), "frame_%05d", k);
+    const double error = MeanError(ReadMesh(dir + "/realigned/" + name + ".obj"),
+                                   ReadMesh(dir + "/seq/" + name + "/ground_truth.ply"));
+    if (k == 0) first = error;
+    EXPECT_LT(error, first + 0.5) << "first frame " << first;
+    const nlohmann::json& frame = metrics.at("frames").at(k);
+    EXPECT_EQ(frame.at("status"), "ok");
+    const bool cut = k == 2 || k == 4;
+    ASSERT_EQ(frame.at("temporal").contains("realigned"), cut) << frame.at("temporal");
+    if (cut) EXPECT_TRUE(frame.at("temporal").at("realigned").at("taken").get<bool>());
+  }
+  // Frames the tracking follows are left to it.
+  EXPECT_EQ(testing::ReadFile(dir + "/plain/frame_00001.obj"),
+            testing::ReadFile(dir + "/realigned/frame_00001.obj"));
+}
+
+// bench-track --bench_track_capture scores a capture whose frames share one topology by its own
+// correspondence: here the synthetic sequence's ground truths (template topology), so a tracked
+// vertex that stays on its point of the face scores near zero.
+TEST(BenchTrack, ScoresACaptureByItsOwnCorrespondence) {
+  const std::string dir = MakeSequence("bench_capture", 3);
+  std::string frames;
+  for (int k = 0; k < 3; ++k) {
+    frames += (k ? "," : "") + dir + "/seq/frame_0000" + std::to_string(k) + "/ground_truth.ply";
+  }
+  const std::string bench = "bench-track --bench_track_template=" + dir + "/t.obj ";
+  const Outcome run = RunFacefit(bench + "--bench_track_capture=" + frames);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("3 frames of 2"), std::string::npos) << run.output;
+  const size_t row = run.output.find("| ground_truth.ply | ");
+  ASSERT_NE(row, std::string::npos) << run.output;
+  // The first frame's row: its anchors are the fit's own closest points, so the correspondence
+  // error is the distance to the surface (both columns), a small fraction of the 80 mm face.
+  std::istringstream cells(run.output.substr(row + 20));
+  double mean = 0.0, median = 0.0, p90 = 0.0, surface = 0.0;
+  char bar = 0;
+  cells >> mean >> bar >> median >> bar >> p90 >> bar >> surface;
+  EXPECT_LT(mean, 0.2) << run.output.substr(row, 120);
+  EXPECT_NEAR(mean, surface, 1e-3) << run.output.substr(row, 120);
+  const Outcome mixed = RunFacefit(bench + "--bench_track_capture=" + frames + "," + dir +
+                                   "/seq/frame_00000/scan.ply");
+  EXPECT_EQ(mixed.exit_code, 2) << mixed.output;
+  EXPECT_NE(mixed.output.find("one topology"), std::string::npos) << mixed.output;
+  const Outcome lone = RunFacefit("bench-track --bench_track_capture=" + frames);
+  EXPECT_EQ(lone.exit_code, 2) << lone.output;
 }
 
 // bench-track on a whole head of the shared ict-head model with the ICT template: the sequence

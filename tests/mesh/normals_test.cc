@@ -55,6 +55,31 @@ TEST(VertexNormals, SphereNormalsAreRadial) {
   }
 }
 
+TEST(MeanFacing, OneSidedSurfaceFacesItsNormalAndAClosedOneNowhere) {
+  const Mesh grid = testing::MakeGrid(6, 4, 3.0, 2.0);
+  EXPECT_NEAR((MeanFacing(grid.positions, grid.triangles) - Eigen::Vector3d::UnitZ()).norm(), 0.0,
+              kTolerance);
+  // A closed surface's area vectors sum to zero, at any scale.
+  const Mesh sphere = testing::MakeSphere(24, 32, 2.0);
+  for (double s : {1e-3, 1.0, 1e3}) {
+    EXPECT_LT(MeanFacing(s * sphere.positions, sphere.triangles).norm(), 1e-9);
+  }
+  // Half a sphere (z > 0) faces +z by the mean of cos over the hemisphere's area: 1/2.
+  Triangles upper(0, 3);
+  for (int f = 0; f < sphere.triangles.rows(); ++f) {
+    double z = 0.0;
+    for (int k = 0; k < 3; ++k) z += sphere.positions(sphere.triangles(f, k), 2);
+    if (z > 0.0) {
+      upper.conservativeResize(upper.rows() + 1, 3);
+      upper.row(upper.rows() - 1) = sphere.triangles.row(f);
+    }
+  }
+  const Eigen::Vector3d half = MeanFacing(sphere.positions, upper);
+  EXPECT_NEAR(half.z(), 0.5, 0.02);  // The tessellation's flat facets and ragged equator.
+  EXPECT_NEAR(half.head<2>().norm(), 0.0, 1e-9);
+  EXPECT_EQ(MeanFacing(grid.positions, Triangles(0, 3)), Eigen::Vector3d::Zero());
+}
+
 TEST(MeanEdgeLength, UnitGridAndEmpty) {
   const Mesh grid = testing::MakeGrid(3, 3, 3.0, 3.0);
   EXPECT_NEAR(MeanEdgeLength(grid.positions, grid.triangles), (2.0 + std::sqrt(2.0)) / 3.0,

@@ -5,13 +5,14 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "facefit/pipeline/align_search.h"
 #include "facefit/synth/face_model.h"
 #include "facefit/synth/synth_case.h"
 #include "facefit/util/errors.h"
 #include "solvers/closed_form/umeyama.h"
+#include "support/expect_input_error.h"
 #include "support/face_template.h"
 #include "support/test_data.h"
-#include "support/expect_input_error.h"
 
 namespace facefit {
 namespace {
@@ -124,6 +125,63 @@ TEST(Align, SurvivesScalpNeckShouldersHolesNoiseAndRotation) {
     ExpectSuccess(Error(scan_case.scan_from_template, result.scan_from_template, tmpl));
     EXPECT_TRUE(result.converged) << result.warning;
   }
+}
+
+// A face-only capture (no scalp, ears, neck or shoulders) in a camera's frame: looking down -z
+// with y down (the face turned about 180 degrees from the template's frame), and the same with
+// the camera rolled or the head turned. Beyond init_max_rotation_deg of the template's frame;
+// the search's rotations about the scan's facing find it.
+TEST(Align, FindsAFaceOnlyScanInACamerasFrame) {
+  const Mesh& tmpl = testing::SmallFaceTemplate();
+  TemplateOptions template_options;
+  template_options.target_vertices = 3000;
+  const FaceModel model(template_options);
+  SynthFaceOptions face;
+  face.mean_identity = true;
+  CaseOptions case_options;
+  case_options.distractors.scalp = false;
+  case_options.distractors.hair = false;
+  case_options.distractors.ears = false;
+  case_options.distractors.neck = false;
+  case_options.distractors.shoulders = false;
+  case_options.scanner.rows = 240;
+  case_options.scanner.cols = 320;
+  case_options.scanner.pixel_size_mm = 1.3;
+  const ScanCase scan_case = MakeSynthScanCase(model, face, case_options, 4);
+  const Sim3 cameras[] = {
+      Similarity(1.0, 180.0, {1, 0, 0}, {0, 0, 1200}),      // y down, looking down -z.
+      Similarity(1.0, 180.0, {1, -1, 0}, {50, 0, 900}),     // ... and rolled by 90 degrees.
+      Similarity(1.0, 135.0, {0.3, 1, 0.2}, {0, 30, 700}),  // Off to one side, tilted.
+  };
+  for (const Sim3& camera : cameras) {
+    Mesh scan = scan_case.scan;
+    scan.positions = camera.Apply(scan.positions);
+    const Sim3 truth = camera * scan_case.scan_from_template;
+    const AlignResult result = Align(tmpl, scan, SicpOptions());
+    SCOPED_TRACE("camera turned by " +
+                 std::to_string(RotationAngleDeg(Eigen::Matrix3d::Identity(), camera.rotation)));
+    ExpectSuccess(Error(truth, result.scan_from_template, tmpl));
+    EXPECT_TRUE(result.converged) << result.warning;
+  }
+}
+
+TEST(FacingBases, TurnTheTemplatesFacingOntoTheScansAtSixRolls) {
+  const Eigen::Vector3d template_facing(0.0, 0.1, 0.6);
+  const Eigen::Vector3d scan_facing(0.2, 0.1, -0.8);
+  const std::vector<Eigen::Matrix3d> bases = FacingBases(template_facing, scan_facing, 30.0);
+  ASSERT_EQ(bases.size(), 6u);
+  const Eigen::Vector3d to = scan_facing.normalized();
+  for (size_t k = 0; k < bases.size(); ++k) {
+    EXPECT_NEAR((bases[k] * template_facing.normalized() - to).norm(), 0.0, 1e-12);
+    const Eigen::AngleAxisd roll(bases[(k + 1) % bases.size()] * bases[k].transpose());
+    EXPECT_NEAR(roll.angle() * 180.0 / M_PI, 60.0, 1e-9);
+    EXPECT_NEAR(std::abs(roll.axis().dot(to)), 1.0, 1e-9);
+  }
+  // Within the search's own rotations of the template's frame: nothing to add.
+  EXPECT_TRUE(FacingBases(template_facing, Eigen::Vector3d(0.0, 0.3, 0.6), 30.0).empty());
+  // A closed or two-sided scan faces nowhere, so it says nothing about the face's direction.
+  EXPECT_TRUE(FacingBases(template_facing, Eigen::Vector3d(0.0, 0.0, -0.05), 30.0).empty());
+  EXPECT_TRUE(FacingBases(Eigen::Vector3d(0.0, 0.0, 0.1), scan_facing, 30.0).empty());
 }
 
 // The mirror-plane step, from a start off by a yaw and a roll of the template's own face (so the

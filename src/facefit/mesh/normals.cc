@@ -35,6 +35,19 @@ Points FaceNormals(const Points& positions, const Triangles& triangles) {
   return normals;
 }
 
+Eigen::Vector3d MeanFacing(const Points& positions, const Triangles& triangles) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double double_area = 0.0;
+  for (int f = 0; f < triangles.rows(); ++f) {
+    const Eigen::Vector3d n = DoubleAreaNormal(positions, triangles, f);
+    const double length = n.norm();
+    if (!(length > 0.0 && std::isfinite(length))) continue;
+    sum += n;
+    double_area += length;
+  }
+  return double_area > 0.0 ? Eigen::Vector3d(sum / double_area) : Eigen::Vector3d::Zero();
+}
+
 Points VertexNormals(const Points& positions, const Triangles& triangles) {
   // Summing un-normalised cross products weights every face normal by twice its area.
   Points normals = Points::Zero(positions.rows(), 3);

@@ -16,6 +16,7 @@
 #include "facefit/correspond/pairs.h"
 #include "facefit/geometry/closest_point.h"
 #include "facefit/mesh/normals.h"
+#include "facefit/mesh/topology.h"
 #include "facefit/pipeline/align_search.h"
 #include "facefit/pipeline/mirror_plane.h"
 #include "facefit/util/errors.h"
@@ -545,7 +546,8 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
     ThrowExpected("scan", "finite vertices spread in space",
                   "an RMS radius of " + Str(scan_radius));
   }
-  const ScanCloud cloud(scan.positions, scan_normals, scan_radius / 100.0);
+  const ScanCloud cloud(scan.positions, scan_normals, scan_radius / 100.0,
+                        BoundaryVertexFlags(scan.triangles, scan.num_vertices()));
 
   const Sim3 centroid_start = CentroidStart(template_mesh, scan, options.estimate_scale);
   Sim3 start = centroid_start;
@@ -553,7 +555,8 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   if (given_start != nullptr) {
     start = *given_start;
   } else if (options.init == SicpInit::kGlobal) {
-    const GlobalSearchResult search = GlobalSearch(tmpl, cloud, centroid_start, options);
+    const GlobalSearchResult search = GlobalSearch(
+        tmpl, cloud, centroid_start, MeanFacing(scan.positions, scan.triangles), options);
     start = search.scan_from_template;
     result.hypotheses = search.hypotheses;
     VLOG(1) << "global search: " << search.hypotheses << " hypotheses, best inlier fraction "

@@ -7,19 +7,24 @@
 // 1. Start. init=centroid is the paper's eq. 3 (s0 from mean distances to the centroids, R = I,
 //    centroids matched). init=global (the default) searches instead, on the scan's vertices
 //    thinned to a voxel grid of 1/100 of the scan's RMS radius (align_search.h):
-//    a. 4032 raw hypotheses (with the defaults): scales s0 x {1.3, 1, 0.77, 0.6, 0.46, 0.35} (extra geometry
+//    a. 4032 raw hypotheses (with the defaults): scales s0 x {1.3, 1, 0.77, 0.6, 0.46, 0.35} (extra
+//    geometry
 //       inflates s0), the identity and rotations by 20 degrees about +-x, +-y, +-z (more rings
 //       when init_max_rotation_deg > 30), and the template's middle vertex placed on 96 scan
-//       points spread by farthest-point sampling. Each is scored by the fraction of 64 template
+//       points spread by farthest-point sampling. A one-sided scan (a range scan, facing its
+//       scanner) that faces away from the template's facing by more than
+//       init_max_rotation_deg (a camera's frame) adds the rotations turning the template's
+//       facing onto the scan's at six rolls, each with its 20-degree ring (FacingBases in
+//       align_search.h): 28224 raw hypotheses. Each is scored by the fraction of 64 template
 //       vertices landing within about 0.1 h of scan points with compatible normals (occupancy
 //       grids, one per scale).
 //    b. The 16 best distinct ones refined by a short robust SICP on the thinned scan (nearest
-//       points, normals within 60 degrees, a distance threshold annealed from 0.5 h to 0.04 h,
-//       point-to-plane steps, scale within x1.5), by successive halving: all for 5 iterations
-//       on 128 vertices, the best 6 to iteration 14 and the best 3 to 20 on 256, scored by the
-//       fraction of vertices within 0.1 h, then 0.05 h, of a compatible scan point. That score
-//       is scale-aware: a template shrinking onto part of the scan does not gain by it, as it
-//       would by an RMS. The winner starts the SICP iterations.
+//       points off the scan's boundary, normals within 60 degrees, a distance threshold
+//       annealed from 0.5 h to 0.04 h, point-to-plane steps, scale within x1.5), by successive
+//       halving: all for 5 iterations on 128 vertices, the best 6 to iteration 14 and the best 3 to
+//       20 on 256, scored by the fraction of vertices within 0.1 h, then 0.05 h, of a compatible
+//       scan point. That score is scale-aware: a template shrinking onto part of the scan does not
+//       gain by it, as it would by an RMS. The winner starts the SICP iterations.
 //    This survives the scalp, hair, neck and shoulders that bias eq. 3 and the rotations (up to
 //    init_max_rotation_deg) that defeat R = I.
 // 2. SICP iterations: closest points on the scan surface (correspond/pairs.h) for the sampled
@@ -68,7 +73,8 @@ struct SicpOptions {
   // How the first pose is found. Default kGlobal (kCentroid is the paper's eq. 3).
   SicpInit init = SicpInit::kGlobal;
   // kGlobal: the largest rotation (degrees, [0, 180]) of the template's frame relative to the
-  // scan's that the starting rotations cover. Default 30.
+  // scan's that the starting rotations cover; a one-sided scan facing further away is searched
+  // about its facing at any roll (FacingBases). Default 30.
   double init_max_rotation_deg = 30.0;
   // Estimate the scale. false: rigid ICP with the scale fixed at 1 (the template's units taken
   // to be the scan's; eq. 3 then uses s0 = 1): the paper's "plain ICP" baseline. Default true.

@@ -35,6 +35,7 @@ AlignTemplate MakeAlignTemplate(const Mesh& template_mesh) {
   tmpl.normals = VertexNormals(template_mesh.positions, template_mesh.triangles);
   tmpl.boundary = BoundaryVertexFlags(template_mesh.triangles, template_mesh.num_vertices());
   tmpl.centroid = tmpl.positions.colwise().mean().transpose();
+  tmpl.facing = MeanFacing(tmpl.positions, template_mesh.triangles);
   tmpl.radius = std::sqrt(
       (tmpl.positions.rowwise() - tmpl.centroid.transpose()).rowwise().squaredNorm().mean());
   if (!(tmpl.radius > 0.0) || !std::isfinite(tmpl.radius)) {
@@ -89,11 +90,13 @@ struct ScanCloud::Tree {
   std::unique_ptr<Index> index;
 };
 
-ScanCloud::ScanCloud(const Points& positions, const Points& normals, double voxel_size)
+ScanCloud::ScanCloud(const Points& positions, const Points& normals, double voxel_size,
+                     const std::vector<bool>& boundary)
     : voxel_size_(voxel_size), tree_(std::make_unique<Tree>()) {
   CHECK_GT(voxel_size, 0.0);
   CHECK_EQ(positions.rows(), normals.rows());
   CHECK_GT(positions.rows(), 0);
+  CHECK(boundary.empty() || static_cast<Eigen::Index>(boundary.size()) == positions.rows());
   // One point per occupied voxel: the first vertex that falls in it (vertex order is arbitrary
   // but fixed, so the cloud is deterministic).
   const Eigen::RowVector3d origin = positions.colwise().minCoeff();
@@ -106,7 +109,12 @@ ScanCloud::ScanCloud(const Points& positions, const Points& normals, double voxe
     const std::uint64_t key = (static_cast<std::uint64_t>(cell(0)) << 42) ^
                               (static_cast<std::uint64_t>(cell(1)) << 21) ^
                               static_cast<std::uint64_t>(cell(2));
-    if (first_in_voxel.emplace(key, i).second) kept.push_back(i);
+    const auto [it, inserted] = first_in_voxel.emplace(key, static_cast<int>(kept.size()));
+    if (inserted) {
+      kept.push_back(i);
+      boundary_.push_back(false);
+    }
+    if (!boundary.empty() && boundary[i]) boundary_[it->second] = true;
   }
   if (kept.empty()) {
     ThrowExpected("scan", "triangles with a non-zero area", "only degenerate triangles");
@@ -194,6 +202,29 @@ std::vector<Eigen::Matrix3d> RotationHypotheses(double max_deg) {
   }
   return rotations;
 }
+
+}  // namespace
+
+std::vector<Eigen::Matrix3d> FacingBases(const Eigen::Vector3d& template_facing,
+                                         const Eigen::Vector3d& scan_facing,
+                                         double max_rotation_deg) {
+  // A face template with its neck and ears faces its front by ~0.5-0.7, a range scan its scanner
+  // by ~0.5-0.9; a closed or two-sided surface (a whole-head mesh) by less than 0.1.
+  constexpr double kMinFacing = 0.3;
+  constexpr int kRolls = 6;
+  if (template_facing.norm() < kMinFacing || scan_facing.norm() < kMinFacing) return {};
+  const Eigen::Vector3d from = template_facing.normalized();
+  const Eigen::Vector3d to = scan_facing.normalized();
+  if (std::acos(std::clamp(from.dot(to), -1.0, 1.0)) * 180.0 / M_PI <= max_rotation_deg) return {};
+  const Eigen::Matrix3d onto = Eigen::Quaterniond::FromTwoVectors(from, to).toRotationMatrix();
+  std::vector<Eigen::Matrix3d> bases;
+  for (int k = 0; k < kRolls; ++k) {
+    bases.push_back(Eigen::AngleAxisd(2.0 * M_PI * k / kRolls, to).toRotationMatrix() * onto);
+  }
+  return bases;
+}
+
+namespace {
 
 struct Hypothesis {
   Sim3 pose;
@@ -330,10 +361,13 @@ void RefineOnCloud(const AlignTemplate& tmpl, const Points& source, const Points
       const Eigen::Vector3d y = *pose * Eigen::Vector3d(source.row(k));
       double d2 = 0.0;
       const int nearest = cloud.NearestWithin(y, threshold, &d2);
+      // A point on the scan's boundary is where a template reaching past a partial scan (a
+      // face-only capture, a template with neck and ears) finds its nearest point; pairing
+      // there pulls the template inward, so that it shrinks onto part of the scan.
       const bool compatible =
-          nearest >= 0 && cloud.normals().row(nearest).dot(pose->rotation *
-                                                           source_normals.row(k).transpose()) >=
-                              kMinNormalCosine;
+          nearest >= 0 && !cloud.on_boundary(nearest) &&
+          cloud.normals().row(nearest).dot(pose->rotation * source_normals.row(k).transpose()) >=
+              kMinNormalCosine;
       if (compatible) {
         target.row(k) = cloud.positions().row(nearest);
         normals.row(k) = cloud.normals().row(nearest);
@@ -361,7 +395,8 @@ bool SameHypothesis(const AlignTemplate& tmpl, const Sim3& a, const Sim3& b) {
 }  // namespace
 
 GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& cloud,
-                                const Sim3& centroid_start, const SicpOptions& options) {
+                                const Sim3& centroid_start, const Eigen::Vector3d& scan_facing,
+                                const SicpOptions& options) {
   const Stopwatch stopwatch;
   GlobalSearchResult result;
 
@@ -376,8 +411,13 @@ GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& clou
   const std::vector<double> scale_factors =
       options.estimate_scale ? std::vector<double>{1.3, 1.0, 0.77, 0.6, 0.46, 0.35}
                              : std::vector<double>{1.0};
-  const std::vector<Eigen::Matrix3d> rotations =
-      RotationHypotheses(options.init_max_rotation_deg);
+  std::vector<Eigen::Matrix3d> rotations = RotationHypotheses(options.init_max_rotation_deg);
+  for (const Eigen::Matrix3d& base :
+       FacingBases(tmpl.facing, scan_facing, options.init_max_rotation_deg)) {
+    for (const Eigen::Matrix3d& turn : RotationHypotheses(kRotationStepDeg)) {
+      rotations.push_back(base * turn);
+    }
+  }
   // Anchors spread by farthest-point sampling over at most 2000 evenly strided cloud points
   // (sampling the whole cloud would cost kAnchors passes over it for no visible gain).
   const int stride = std::max(1, cloud.size() / 2000);

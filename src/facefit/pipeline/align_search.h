@@ -22,6 +22,8 @@ struct AlignTemplate {
   std::vector<bool> boundary;  // #V: on a boundary edge.
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double radius = 0.0;  // r_T: RMS distance of the vertices from the centroid (template units).
+  // MeanFacing of the template (mesh/normals.h): where a face template looks, length in [0, 1].
+  Eigen::Vector3d facing = Eigen::Vector3d::Zero();
 };
 // Throws InputError when the mesh has no triangles or all its vertices coincide.
 AlignTemplate MakeAlignTemplate(const Mesh& template_mesh);
@@ -34,8 +36,10 @@ std::vector<int> FarthestPointSample(const Points& points, int count, std::uint6
 class ScanCloud {
  public:
   // `positions` and `normals` (#V by 3, scan frame) of the scan's vertices; voxel edge
-  // `voxel_size` (scan units, > 0).
-  ScanCloud(const Points& positions, const Points& normals, double voxel_size);
+  // `voxel_size` (scan units, > 0). `boundary` (#V, or empty for none) flags the scan's boundary
+  // vertices; a cloud point is on the boundary when any vertex of its voxel is.
+  ScanCloud(const Points& positions, const Points& normals, double voxel_size,
+            const std::vector<bool>& boundary = {});
   ~ScanCloud();
   ScanCloud(const ScanCloud&) = delete;
   ScanCloud& operator=(const ScanCloud&) = delete;
@@ -47,6 +51,7 @@ class ScanCloud {
 
   const Points& positions() const { return positions_; }  // #C by 3.
   const Points& normals() const { return normals_; }      // #C by 3, unit.
+  bool on_boundary(int i) const { return boundary_[i]; }
   double voxel_size() const { return voxel_size_; }
   int size() const { return static_cast<int>(positions_.rows()); }
 
@@ -54,6 +59,7 @@ class ScanCloud {
   struct Tree;
   Points positions_;
   Points normals_;
+  std::vector<bool> boundary_;  // #C.
   double voxel_size_;
   std::unique_ptr<Tree> tree_;
 };
@@ -71,9 +77,22 @@ struct GlobalSearchResult {
   int hypotheses = 0;   // Starting poses scored.
 };
 
+// The base orientations of the search besides the identity: none when the template or the scan
+// (MeanFacing `scan_facing`, scan frame) is not one-sided (facing shorter than 0.3) or when the
+// two facings differ by at most `max_rotation_deg`; else the rotations taking the template's
+// facing onto the scan's at six rolls about it, 60 degrees apart (the search's rings of
+// 20-degree turns fill the rolls between). A range scan is seen from the side the face looks
+// to, so a scan in a camera's frame (looking down -z, y down, the face turned any way) is
+// found without a prior on its frame.
+std::vector<Eigen::Matrix3d> FacingBases(const Eigen::Vector3d& template_facing,
+                                         const Eigen::Vector3d& scan_facing,
+                                         double max_rotation_deg);
+
 // The multi-hypothesis search of init=global (see align.cc's file comment for the stages).
-// `centroid_start` is eq. 3's pose (its scale seeds the scale hypotheses).
+// `centroid_start` is eq. 3's pose (its scale seeds the scale hypotheses); `scan_facing` the
+// scan's MeanFacing (scan frame), for FacingBases.
 GlobalSearchResult GlobalSearch(const AlignTemplate& tmpl, const ScanCloud& cloud,
-                                const Sim3& centroid_start, const SicpOptions& options);
+                                const Sim3& centroid_start, const Eigen::Vector3d& scan_facing,
+                                const SicpOptions& options);
 
 }  // namespace facefit
