@@ -1,7 +1,9 @@
-// facefit bench-track: tracking accuracy, drift and speed on a 4D sequence with exact ground
-// truth per frame (synth-sequence, or a whole head of the ict-head model: WriteHeadSequence),
-// against fitting every frame from scratch (its own alignment and the full schedule) in the same
-// run.
+// facefit bench-track: tracking accuracy, drift, jitter and speed on a 4D sequence with exact
+// ground truth per frame (synth-sequence, or a whole head of the ict-head model:
+// WriteHeadSequence), optionally with landmark files beside the frames, against fitting every
+// frame from scratch (its own alignment and the full schedule) in the same run; or a real
+// capture whose frames share one topology (--bench_track_capture), scored by its own
+// correspondence.
 
 #include <gflags/gflags.h>
 #include <glog/logging.h>
@@ -11,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -21,8 +24,11 @@
 #include "apps/scan_fit.h"
 #include "apps/track.h"
 #include "facefit/geometry/closest_point.h"
+#include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
+#include "facefit/pipeline/align.h"
 #include "facefit/synth/head_case.h"
+#include "facefit/synth/random.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
 #include "facefit/util/stopwatch.h"
@@ -49,6 +55,14 @@ DEFINE_string(bench_track_capture, "",
               "of one topology (e.g. spacetime-faces' neutral.ply,smile.ply,disgust.ply,"
               "surprise.ply), with --bench_track_template; scored by how far each tracked vertex "
               "lies from where its barycentric position on the first frame moved.");
+DEFINE_bool(bench_track_landmarks, false,
+            "Write a landmark file beside every frame (scan.csv: the true positions of the "
+            "template's landmark vertices plus --bench_track_landmark_noise_mm of noise), and "
+            "track and fit from scratch with them: the synthetic template's own landmarks, or "
+            "--template_landmarks (e.g. ict-face/landmarks68.txt with the head model).");
+DEFINE_double(bench_track_landmark_noise_mm, 1.0,
+              "With --bench_track_landmarks: standard deviation of each landmark coordinate's "
+              "noise (mm, >= 0), a landmark detector's error.");
 DEFINE_string(bench_track_work_dir, "",
               "Folder for the sequence and outputs (kept). Default: a temporary folder, removed.");
 
@@ -59,6 +73,18 @@ namespace fs = std::filesystem;
 
 double MeanError(const Points& fitted, const Points& truth) {
   return (fitted - truth).rowwise().norm().mean();
+}
+
+// RMS over vertices and interior frames of e_{k+1} - 2 e_k + e_{k-1} (e_k: #V by 3 per frame);
+// 0 with fewer than three frames.
+double Jitter(const std::vector<Points>& errors) {
+  double sum = 0.0;
+  long count = 0;
+  for (size_t k = 1; k + 1 < errors.size(); ++k) {
+    sum += (errors[k + 1] - 2.0 * errors[k] + errors[k - 1]).rowwise().squaredNorm().sum();
+    count += errors[k].rows();
+  }
+  return count > 0 ? std::sqrt(sum / count) : 0.0;
 }
 
 // Mean, median and 90th percentile of `values` (not empty).
@@ -186,7 +212,7 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
   if (FLAGS_bench_track_frames < 2) {
     ThrowExpected("--bench_track_frames", ">= 2", std::to_string(FLAGS_bench_track_frames));
   }
-  const TrackOptions options = TrackOptionsFromFlags();
+  TrackOptions options = TrackOptionsFromFlags();
   ScanFitOptions alone_options = options.first;
   alone_options.print = false;
   const bool temporary = FLAGS_bench_track_work_dir.empty();
@@ -232,6 +258,31 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
   }
   const Mesh template_mesh = ReadMesh(template_path);
   const std::vector<std::string> frames = ListFrames((work / "seq" / "*" / "scan.ply").string());
+  if (FLAGS_bench_track_landmarks) {
+    if (!(FLAGS_bench_track_landmark_noise_mm >= 0.0)) {
+      ThrowExpected("--bench_track_landmark_noise_mm", ">= 0",
+                    std::to_string(FLAGS_bench_track_landmark_noise_mm));
+    }
+    if (options.template_landmarks.empty()) {
+      if (head) ThrowExpected("--bench_track_landmarks", "--template_landmarks", "none");
+      options.template_landmarks = ReadVertexIndexList((work / "template.landmarks.txt").string());
+    }
+    CheckIndicesInRange(options.template_landmarks, template_mesh.num_vertices(),
+                        "--template_landmarks");
+    Random random(FLAGS_bench_track_seed, 17);
+    for (const std::string& frame : frames) {
+      const fs::path folder = fs::path(frame).parent_path();
+      const Points truth = ReadMesh((folder / "ground_truth.ply").string()).positions;
+      Points landmarks(static_cast<Eigen::Index>(options.template_landmarks.size()), 3);
+      for (Eigen::Index l = 0; l < landmarks.rows(); ++l) {
+        for (int c = 0; c < 3; ++c) {
+          landmarks(l, c) = truth(options.template_landmarks[l], c) +
+                            FLAGS_bench_track_landmark_noise_mm * random.Normal();
+        }
+      }
+      WriteLandmarkCsv((folder / "scan.csv").string(), landmarks);
+    }
+  }
 
   const std::string out = (work / "track").string();
   const TrackSummary summary = TrackSequence(template_mesh, template_path, frames, out, options);
@@ -240,29 +291,50 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
   std::printf(
       "facefit bench-track: %zu frames of %s, --expression=%s "
       "--head_motion_deg=%g --seed=%llu, %d-vertex template; tracked "
-      "(--track_iterations=%d, --track_rigid_iterations=%d, --track_reanchor=%s) against a fit "
-      "of every frame from scratch (its own alignment, full schedule)\n\n",
+      "(--track_iterations=%d, --track_rigid_iterations=%d, --track_reanchor=%s, "
+      "--track_velocity_weight=%g, --track_acceleration_weight=%g%s) against a fit of every frame "
+      "from scratch (its own alignment, full schedule)\n\n",
       frames.size(), source.c_str(), FLAGS_bench_track_expression.c_str(),
       FLAGS_bench_track_head_motion_deg, static_cast<unsigned long long>(FLAGS_bench_track_seed),
       template_mesh.num_vertices(), options.next.schedule.iterations_per_stage,
-      options.rigid_iterations, options.reanchor ? "true" : "false");
+      options.rigid_iterations, options.reanchor ? "true" : "false", options.velocity_weight,
+      options.acceleration_weight,
+      FLAGS_bench_track_landmarks
+          ? (", " + std::to_string(options.template_landmarks.size()) +
+             " landmarks beside every frame, noise " +
+             std::to_string(FLAGS_bench_track_landmark_noise_mm) + " mm, both")
+                .c_str()
+          : "");
   std::printf(
       "| frame | scan points | tracked error mm | from scratch error mm | from scratch s |\n");
   std::printf("|---|---|---|---|---|\n");
   std::vector<double> tracked, fresh;
+  std::vector<Points> tracked_errors, fresh_errors;  // fitted - truth, per frame (jitter).
   double fresh_seconds = 0.0;
   for (size_t k = 0; k < frames.size(); ++k) {
     const fs::path folder = fs::path(frames[k]).parent_path();
     const Points truth = ReadMesh((folder / "ground_truth.ply").string()).positions;
     const Mesh scan = ReadMesh(frames[k]);
-    tracked.push_back(
-        MeanError(ReadMesh(FramePath(out, static_cast<int>(k), "obj")).positions, truth));
+    const Points tracked_fit = ReadMesh(FramePath(out, static_cast<int>(k), "obj")).positions;
+    tracked.push_back(MeanError(tracked_fit, truth));
+    tracked_errors.push_back(tracked_fit - truth);
     double seconds = 0.0;
     if (FLAGS_bench_track_from_scratch) {
       const Stopwatch clock;
-      const ScanFit alone = AlignAndFitScan(template_mesh, scan, alone_options);
+      ScanFitOptions frame_options = alone_options;
+      std::unique_ptr<Sim3> landmark_start;
+      if (FLAGS_bench_track_landmarks) {
+        frame_options.fit.landmark_vertices = options.template_landmarks;
+        frame_options.fit.landmark_positions =
+            ReadLandmarkPositions((folder / "scan.csv").string());
+        landmark_start = std::make_unique<Sim3>(LandmarkStart(
+            template_mesh, options.template_landmarks, frame_options.fit.landmark_positions));
+        frame_options.landmark_start = landmark_start.get();
+      }
+      const ScanFit alone = AlignAndFitScan(template_mesh, scan, frame_options);
       seconds = clock.Seconds();
       fresh.push_back(MeanError(alone.run.fit.fitted.positions, truth));
+      fresh_errors.push_back(alone.run.fit.fitted.positions - truth);
     } else {
       fresh.push_back(std::nan(""));
     }
@@ -277,14 +349,19 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
   }
   std::printf(
       "\ntracked: mean per-frame error %.3f mm, %+.3f mm above frame 0's (%.3f); drift "
-      "(last frame minus first) %+.3f mm; %.2f frames/s wall (loading, pairs, solves, "
-      "outputs)\n",
+      "(last frame minus first) %+.3f mm; jitter %.3f mm; %.2f frames/s wall (loading, pairs, "
+      "solves, outputs)\n",
       mean_tracked, mean_tracked - tracked[0], tracked[0], tracked.back() - tracked[0],
-      summary.frames / summary.seconds);
+      Jitter(tracked_errors), summary.frames / summary.seconds);
   if (FLAGS_bench_track_from_scratch) {
-    std::printf("from scratch: mean per-frame error %.3f mm; %.2f frames/s (fits only)\n",
-                mean_fresh, frames.size() / fresh_seconds);
+    std::printf(
+        "from scratch: mean per-frame error %.3f mm; jitter %.3f mm; %.2f frames/s (fits only)\n",
+        mean_fresh, Jitter(fresh_errors), frames.size() / fresh_seconds);
   }
+  std::printf(
+      "(jitter: RMS over vertices and frames of the error's second difference in time, "
+      "e_{k+1} - 2 e_k + e_{k-1} with e = fitted - truth: the frame-to-frame wobble that the "
+      "truth's smooth motion does not have)\n");
   if (temporary) fs::remove_all(work);
   return 0;
 }
@@ -298,7 +375,7 @@ FACEFIT_REGISTER_COMMAND("bench-track",
                          "--bench_track_template=T] [--bench_track_capture=F0,F1,... "
                          "--bench_track_template=T] [--track_iterations=5] [...]",
                          {"cmd_bench_track.cc", "flags_track.cc", "flags_fit.cc", "flags_sicp.cc",
-                          "flags_loss.cc", "rig_unit", "fps"},
+                          "flags_loss.cc", "rig_unit", "fps", "template_landmarks"},
                          RunBenchTrack);
 
 }  // namespace facefit::app

@@ -43,7 +43,9 @@ DEFINE_string(scan_landmarks, "",
               "(--landmark_weight). Optional.");
 DEFINE_string(template_landmarks, "",
               "The template's vertex indices (0-based, one per line, '#' comments; e.g. "
-              "ict-face/landmarks68.txt), one per row of --scan_landmarks, in the same order.");
+              "ict-face/landmarks68.txt), one per row of --scan_landmarks, in the same order. "
+              "track: one per row of the landmark file beside a frame (its path with .bnd or "
+              ".csv).");
 DEFINE_string(out_metrics, "",
               "Metrics JSON: per stage ks, kb, kc, RMS of the accepted pairs, accepted fraction, "
               "energy, seconds; totals; solver and energy used; the alignment. Optional.");

@@ -57,7 +57,7 @@ FACEFIT_REGISTER_COMMAND(
     "[--rig_unit=mm] "
     "[--flagfile=configs/NAME.flags]",
     {"cmd_track.cc", "flags_track.cc", "flags_report.cc", "flags_fit.cc", "flags_sicp.cc",
-     "flags_loss.cc", "rig_unit", "fps", "template", "out_dir"},
+     "flags_loss.cc", "rig_unit", "fps", "template", "out_dir", "template_landmarks"},
     RunTrack);
 
 }  // namespace facefit::app

@@ -1,11 +1,14 @@
 #include "apps/flags_track.h"
 
+#include <cmath>
 #include <string>
+#include <utility>
 
 #include "apps/flags_common.h"
 #include "apps/flags_fit.h"
 #include "apps/flags_sicp.h"
 #include "apps/flags_transfer.h"
+#include "facefit/io/landmarks.h"
 #include "facefit/util/errors.h"
 
 DEFINE_int32(track_iterations, 5,
@@ -25,6 +28,17 @@ DEFINE_bool(track_realign_suspect, false,
             "the frame afresh (as the first frame) and keep that fit when its verdict is ok or it "
             "meets the frame better.");
 
+DEFINE_double(track_velocity_weight, 0.0,
+              "Frames after the first: pull every vertex toward its place in the last fit (the "
+              "face in the template's frame, so not the head's motion), with this weight relative "
+              "to one accepted pair (>= 0; 0: off).");
+DEFINE_double(track_acceleration_weight, 0.0,
+              "Frames after the first: pull every vertex toward the place the last two fits' "
+              "motion predicts (constant velocity, in the template's frame), with this weight "
+              "relative to one accepted pair (>= 0; 0: off).");
+
+DECLARE_string(template_landmarks);  // cmd_fit.cc.
+
 namespace facefit::app {
 
 TrackOptions TrackOptionsFromFlags() {
@@ -36,6 +50,13 @@ TrackOptions TrackOptionsFromFlags() {
   }
   if (FLAGS_track_rigid_iterations < 0) {
     ThrowExpected("--track_rigid_iterations", ">= 0", std::to_string(FLAGS_track_rigid_iterations));
+  }
+  for (const auto& [flag, value] :
+       {std::pair{"--track_velocity_weight", FLAGS_track_velocity_weight},
+        {"--track_acceleration_weight", FLAGS_track_acceleration_weight}}) {
+    if (!(value >= 0.0 && std::isfinite(value))) {
+      ThrowExpected(flag, "a finite weight >= 0", std::to_string(value));
+    }
   }
   TrackOptions options;
   options.first.fit = ShellFitOptionsFromFlags();
@@ -49,6 +70,11 @@ TrackOptions TrackOptionsFromFlags() {
   options.rigid_iterations = FLAGS_track_rigid_iterations;
   options.reanchor = FLAGS_track_reanchor;
   options.realign_suspect = FLAGS_track_realign_suspect;
+  if (!FLAGS_template_landmarks.empty()) {
+    options.template_landmarks = ReadVertexIndexList(FLAGS_template_landmarks);
+  }
+  options.velocity_weight = FLAGS_track_velocity_weight;
+  options.acceleration_weight = FLAGS_track_acceleration_weight;
   options.fps = FLAGS_fps;
   options.metres_per_unit = RigMetresPerUnitFromFlags();
   return options;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <regex>
 #include <set>
 #include <string>
@@ -16,9 +17,11 @@
 #include "facefit/correspond/pairs.h"
 #include "facefit/geometry/closest_point.h"
 #include "facefit/io/gltf.h"
+#include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/io/transform_json.h"
 #include "facefit/mesh/normals.h"
+#include "facefit/pipeline/align.h"
 #include "facefit/pipeline/verdict.h"
 #include "facefit/render/plot.h"
 #include "facefit/render/viewer.h"
@@ -47,13 +50,18 @@ struct TrackState {
   // The first fitted frame's face in the template's frame (its pose undone): re-anchoring's
   // other start.
   Points anchor;
+  // The last two fitted faces in the template's frame (the smoothness terms' history; `shape`
+  // the last, `previous_shape` the one before, empty until there is one).
+  Points shape, previous_shape;
   std::shared_ptr<ShellSystem> system;
 };
 
 // Records the frame just fitted as what the next one starts from.
 void Advance(const Sim3& pose, const Points& positions, double diagonal, double rms,
              TrackState* state) {
-  if (!state->started) state->anchor = pose.Inverse().Apply(positions);
+  state->previous_shape = std::move(state->shape);
+  state->shape = pose.Inverse().Apply(positions);
+  if (!state->started) state->anchor = state->shape;
   state->started = true;
   state->pose = pose;
   state->positions = positions;
@@ -128,6 +136,48 @@ void RemoveFrameOutputs(const std::string& dir, const std::set<fs::path>& frames
       fs::remove(entry.path());
     }
   }
+}
+
+// options.next with the soft targets of the frame to fit at `pose`, as the fit's landmark terms:
+// the smoothness terms, every vertex pulled toward the face the last fits predict, in the
+// template's frame (head motion is the rigid update's): wv |x - y1|^2 + wa |x - (2 y1 - y2)|^2,
+// i.e. (wv + wa) |x - (wv y1 + wa (2 y1 - y2)) / (wv + wa)|^2 up to a constant (until there are
+// two fits the acceleration term predicts y1); and the frame's own `landmarks` (scan frame, one
+// per options.template_landmarks vertex, or none) at the fit's landmark weight.
+ShellFitOptions FrameFitOptions(const TrackOptions& options, const TrackState& state,
+                                const Sim3& pose, const Points& landmarks) {
+  ShellFitOptions next = options.next;
+  next.landmark_vertices.clear();
+  next.landmark_positions.resize(0, 3);
+  next.landmark_weights.clear();
+  const double weight = options.velocity_weight + options.acceleration_weight;
+  if (weight > 0.0) {
+    Points predicted = state.shape;
+    if (state.previous_shape.rows() == state.shape.rows()) {
+      predicted += options.acceleration_weight / weight * (state.shape - state.previous_shape);
+    }
+    next.landmark_vertices.resize(predicted.rows());
+    std::iota(next.landmark_vertices.begin(), next.landmark_vertices.end(), 0);
+    next.landmark_positions = pose.Apply(predicted);
+    next.landmark_weights.assign(predicted.rows(), weight);
+  }
+  const Eigen::Index smooth = next.landmark_positions.rows();
+  next.landmark_positions.conservativeResize(smooth + landmarks.rows(), 3);
+  next.landmark_positions.bottomRows(landmarks.rows()) = landmarks;
+  for (Eigen::Index l = 0; l < landmarks.rows(); ++l) {
+    next.landmark_vertices.push_back(options.template_landmarks[l]);
+    next.landmark_weights.push_back(options.next.landmark_weight);
+  }
+  return next;
+}
+
+// The landmark file beside `frame` (its path with the extension .bnd, else .csv), or "".
+std::string LandmarksBeside(const std::string& frame) {
+  for (const char* extension : {".bnd", ".csv"}) {
+    const fs::path candidate = fs::path(frame).replace_extension(extension);
+    if (fs::is_regular_file(candidate)) return candidate.string();
+  }
+  return "";
 }
 
 // The rigid motion (scan frame to scan frame) that moves the last fit, `previous`, onto the new
@@ -330,8 +380,8 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
               frames.front().c_str(), template_path.c_str(), template_mesh.num_vertices(),
               start > 0 ? (", resuming at frame " + std::to_string(start)).c_str() : "");
 
-  ScanFitOptions quiet_first = options.first;  // Realigned frames print one progress line.
-  quiet_first.print = false;
+  CheckIndicesInRange(options.template_landmarks, template_mesh.num_vertices(),
+                      "--template_landmarks");
   const Stopwatch clock;
   for (int k = start; k < static_cast<int>(frames.size()); ++k) {
     const Stopwatch frame_clock;
@@ -345,11 +395,34 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
         ThrowExpected(frames[k], "a frame in the units of the previous ones",
                       "a scan " + std::to_string(diagonal / state.diagonal) + " times their size");
       }
+      // The frame's landmarks (scan frame), when a file sits beside it; and the options of a
+      // full alignment and fit of it (the first frame, or a realigned one) that use them.
+      Points landmarks(0, 3);
+      ScanFitOptions full = options.first;
+      std::unique_ptr<Sim3> landmark_start;
+      if (!options.template_landmarks.empty()) {
+        const std::string file = LandmarksBeside(frames[k]);
+        if (!file.empty()) {
+          landmarks = ReadLandmarkPositions(file);
+          if (landmarks.rows() != static_cast<Eigen::Index>(options.template_landmarks.size())) {
+            ThrowExpected(file,
+                          "one landmark per template landmark vertex (" +
+                              std::to_string(options.template_landmarks.size()) + ")",
+                          std::to_string(landmarks.rows()) + " landmarks");
+          }
+          record["landmarks"] = file;
+          full.fit.landmark_vertices = options.template_landmarks;
+          full.fit.landmark_positions = landmarks;
+          landmark_start = std::make_unique<Sim3>(
+              LandmarkStart(template_mesh, options.template_landmarks, landmarks));
+          full.landmark_start = landmark_start.get();
+        }
+      }
       FitResult fit;
       Sim3 pose;
       nlohmann::json verdict;
       if (!state.started) {
-        ScanFit result = AlignAndFitScan(template_mesh, scan, options.first);
+        ScanFit result = AlignAndFitScan(template_mesh, scan, full);
         pose = result.align.scan_from_template;
         record["alignment"] = result.alignment;
         verdict = result.verdict;  // As `fit` judges it, the alignment's warning included.
@@ -365,10 +438,9 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
                                   size, options.rigid_iterations);
         pose = motion * state.pose;
         Points initial = motion.Apply(state.positions);
-        auto session =
-            std::make_unique<FitSession>(template_mesh, pose, options.next, state.system);
         bool anchored = false;
         if (options.reanchor) {
+          const FitSession probe(template_mesh, pose, options.next, state.system);  // Pairs only.
           // The first frame's face, rigidly moved onto this frame too, when it meets the frame
           // better than the previous fit does: a face back at rest stops carrying what the
           // frames between left.
@@ -379,19 +451,20 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
           const Points anchor = anchor_pose.Apply(state.anchor);
           const Points rest = pose.Apply(template_mesh.positions);
           const double tau = 3.0 * state.rms;
-          anchored = StartMisfit(*session, index, rest, anchor, tau) <
-                     StartMisfit(*session, index, rest, initial, tau);
+          anchored = StartMisfit(probe, index, rest, anchor, tau) <
+                     StartMisfit(probe, index, rest, initial, tau);
           if (anchored) {
             motion = anchor_motion;
             pose = anchor_pose;
             initial = anchor;
-            session = std::make_unique<FitSession>(template_mesh, pose, options.next, state.system);
           }
         }
         const double rigid_seconds = rigid_clock.Seconds();
+        FitSession session(template_mesh, pose, FrameFitOptions(options, state, pose, landmarks),
+                           state.system);
         std::string tracked_failure;  // Why the tracked fit could not be made, if it could not.
         try {
-          fit = session->Fit(index, &initial);
+          fit = session.Fit(index, &initial);
         } catch (const InputError& error) {
           if (!options.realign_suspect) throw;
           tracked_failure = error.what();
@@ -405,13 +478,16 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
             {"rigid_seconds", rigid_seconds},
             {"rigid_rotation_deg", turn.angle() * 180.0 / M_PI},
             {"rigid_translation", motion.translation.norm()},
-            {"shell_iterations", options.next.schedule.iterations_per_stage}};
+            {"shell_iterations", options.next.schedule.iterations_per_stage},
+            {"velocity_weight", options.velocity_weight},
+            {"acceleration_weight", options.acceleration_weight}};
         if (tracked_failure.empty()) {
           verdict = VerdictToJson(JudgeFit(template_mesh, judged, pose, fit, "", verdict_options),
                                   verdict_options);
         }
         if (options.realign_suspect && (!tracked_failure.empty() || verdict.at("status") != "ok")) {
-          ScanFit fresh = AlignAndFitScan(template_mesh, scan, quiet_first);
+          full.print = false;  // A realigned frame prints one progress line.
+          ScanFit fresh = AlignAndFitScan(template_mesh, scan, full);
           const bool fresh_ok = fresh.verdict.at("status") == "ok";
           const bool taken = !tracked_failure.empty() || fresh_ok ||
                              (fresh.run.fit.accepted_fraction >= fit.accepted_fraction &&

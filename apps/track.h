@@ -37,6 +37,17 @@ struct TrackOptions {
   // failed, when its verdict is ok, or when both are suspect and it meets the frame better
   // (lower RMS over at least as many accepted pairs). Default false.
   bool realign_suspect = false;
+  // Temporal smoothness of frames after the first, relative to one accepted pair (>= 0; 0 off):
+  // every vertex is pulled toward its place in the last fit (velocity) and toward the place the
+  // last two fits' motion predicts (acceleration), both in the template's frame, so that head
+  // motion is left to the rigid update. Defaults 0.
+  double velocity_weight = 0.0;
+  double acceleration_weight = 0.0;
+  // The template's landmark vertices (e.g. ict-face/landmarks68.txt); empty: none. A frame with a
+  // landmark file beside it (its path with the extension .bnd or .csv, e.g. BU-4DFE's .bnd; one
+  // landmark per vertex here, in this order) is fitted with them as soft constraints at
+  // first.fit.landmark_weight, and the first frame's alignment starts from their similarity.
+  std::vector<int> template_landmarks;
   double fps = 25.0;               // Of the glb's animation, > 0.
   double metres_per_unit = 0.001;  // The glb's scale.
   bool resume = false;             // Continue after the last complete frame in out_dir.

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "facefit/io/gltf.h"
+#include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
 #include "support/gltf_validator.h"
 #include "support/test_data.h"
@@ -213,11 +214,112 @@ TEST(TrackCli, RealignSuspectRecoversFramesTheRigidUpdateCannotFollow) {
     EXPECT_EQ(frame.at("status"), "ok");
     const bool cut = k == 2 || k == 4;
     ASSERT_EQ(frame.at("temporal").contains("realigned"), cut) << frame.at("temporal");
-    if (cut) EXPECT_TRUE(frame.at("temporal").at("realigned").at("taken").get<bool>());
+    if (cut) {
+      EXPECT_TRUE(frame.at("temporal").at("realigned").at("taken").get<bool>());
+    }
   }
   // Frames the tracking follows are left to it.
   EXPECT_EQ(testing::ReadFile(dir + "/plain/frame_00001.obj"),
             testing::ReadFile(dir + "/realigned/frame_00001.obj"));
+}
+
+// Re-anchoring alone lets the face jump between its two starts from frame to frame; the
+// velocity term (every vertex pulled toward the last fit's face) takes the wobble out at little
+// cost in accuracy (here 0.80 -> 0.51 mm of jitter: the RMS of the error's second difference in
+// time, as bench-track measures it).
+TEST(TrackCli, VelocityWeightTakesOutTheFrameToFrameWobble) {
+  const int frames = 12;
+  const std::string dir = MakeSequence("track_smooth", frames);
+  struct Run {
+    double jitter = 0.0, mean = 0.0;
+  };
+  auto run = [&](const std::string& out, const std::string& extra) {
+    const Outcome outcome =
+        RunFacefit(Track(dir, out, "--track_reanchor --track_iterations=10 " + extra));
+    EXPECT_EQ(outcome.exit_code, 0) << outcome.output;
+    std::vector<Points> errors;
+    Run result;
+    for (int k = 0; k < frames; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "frame_%05d", k);
+      const Mesh truth = ReadMesh(dir + "/seq/" + name + "/ground_truth.ply");
+      const Mesh fitted = ReadMesh(out + "/" + name + ".obj");
+      errors.push_back(fitted.positions - truth.positions);
+      result.mean += MeanError(fitted, truth) / frames;
+    }
+    double sum = 0.0;
+    for (int k = 1; k + 1 < frames; ++k) {
+      sum += (errors[k + 1] - 2.0 * errors[k] + errors[k - 1]).rowwise().squaredNorm().mean();
+    }
+    result.jitter = std::sqrt(sum / (frames - 2));
+    return result;
+  };
+  const Run plain = run(dir + "/plain", "");
+  const Run smooth = run(dir + "/smooth", "--track_velocity_weight=0.03");
+  EXPECT_LT(smooth.jitter, 0.8 * plain.jitter)
+      << "plain " << plain.jitter << ", smooth " << smooth.jitter;
+  EXPECT_LT(smooth.mean, plain.mean + 0.3) << "plain " << plain.mean << ", smooth " << smooth.mean;
+  const nlohmann::json metrics =
+      nlohmann::json::parse(testing::ReadFile(dir + "/smooth/metrics.json"));
+  EXPECT_EQ(metrics.at("frames").at(3).at("temporal").at("velocity_weight"), 0.03);
+  EXPECT_EQ(RunFacefit(Track(dir, dir + "/x", "--track_velocity_weight=-1")).exit_code, 2);
+  EXPECT_EQ(RunFacefit(Track(dir, dir + "/x", "--track_acceleration_weight=nan")).exit_code, 2);
+}
+
+// Landmark files beside the frames (scan.csv beside scan.ply, as BU-4DFE's .bnd beside its
+// frames) pull the template's landmark vertices: they end nearer their landmarks than without.
+// A file with the wrong count skips its frame, naming the file and both counts.
+TEST(TrackCli, LandmarksBesideTheFramesPullTheirVertices) {
+  const int frames = 4;
+  const std::string dir = MakeSequence("track_landmarks", frames);
+  const std::vector<int> vertices = ReadVertexIndexList(dir + "/t.landmarks.txt");
+  ASSERT_GE(vertices.size(), 5u);
+  std::vector<Points> truth;
+  for (int k = 0; k < frames; ++k) {
+    const std::string folder = dir + "/seq/frame_0000" + std::to_string(k);
+    const Mesh ground_truth = ReadMesh(folder + "/ground_truth.ply");
+    Points landmarks(static_cast<Eigen::Index>(vertices.size()), 3);
+    for (size_t l = 0; l < vertices.size(); ++l) {
+      landmarks.row(l) = ground_truth.positions.row(vertices[l]);
+    }
+    WriteLandmarkCsv(folder + "/scan.csv", landmarks);
+    truth.push_back(landmarks);
+  }
+  auto landmark_error = [&](const std::string& out) {
+    double error = 0.0;
+    for (int k = 0; k < frames; ++k) {
+      const Mesh fitted = ReadMesh(out + "/frame_0000" + std::to_string(k) + ".obj");
+      for (size_t l = 0; l < vertices.size(); ++l) {
+        error += (fitted.positions.row(vertices[l]) - truth[k].row(l)).norm() /
+                 (frames * vertices.size());
+      }
+    }
+    return error;
+  };
+  const std::string landmarks_flag = "--template_landmarks=" + dir + "/t.landmarks.txt";
+  ASSERT_EQ(RunFacefit(Track(dir, dir + "/plain")).exit_code, 0);
+  const Outcome pulled = RunFacefit(Track(dir, dir + "/pulled", landmarks_flag));
+  ASSERT_EQ(pulled.exit_code, 0) << pulled.output;
+  const double without = landmark_error(dir + "/plain"), with = landmark_error(dir + "/pulled");
+  EXPECT_LT(with, 0.5 * without) << "without " << without << ", with " << with;
+  const nlohmann::json metrics =
+      nlohmann::json::parse(testing::ReadFile(dir + "/pulled/metrics.json"));
+  EXPECT_EQ(metrics.at("frames").at(0).at("alignment").at("source"),
+            "sicp from the landmarks' similarity");
+  EXPECT_NE(metrics.at("frames").at(2).at("landmarks").get<std::string>().find("scan.csv"),
+            std::string::npos);
+
+  WriteLandmarkCsv(dir + "/seq/frame_00002/scan.csv", truth[2].topRows(3));
+  const Outcome short_file = RunFacefit(Track(dir, dir + "/short", landmarks_flag));
+  ASSERT_EQ(short_file.exit_code, 0) << short_file.output;
+  EXPECT_NE(short_file.output.find("frame_00002/scan.csv"), std::string::npos) << short_file.output;
+  EXPECT_NE(short_file.output.find("(" + std::to_string(vertices.size()) + ")"), std::string::npos)
+      << short_file.output;
+  EXPECT_NE(short_file.output.find("3 landmarks"), std::string::npos) << short_file.output;
+  const nlohmann::json short_metrics =
+      nlohmann::json::parse(testing::ReadFile(dir + "/short/metrics.json"));
+  EXPECT_EQ(short_metrics.at("frames").at(2).at("status"), "skipped");
+  EXPECT_EQ(short_metrics.at("frames").at(3).at("status"), "ok");
 }
 
 // bench-track --bench_track_capture scores a capture whose frames share one topology by its own

@@ -52,6 +52,25 @@ Sim3 Similarity(double scale, double angle_deg, const Eigen::Vector3d& axis,
   return sim;
 }
 
+// The synthetic face model at 3000 vertices, for the scans of the tests below (built once).
+const FaceModel& FaceModel3000() {
+  static const FaceModel model([] {
+    TemplateOptions options;
+    options.target_vertices = 3000;
+    return options;
+  }());
+  return model;
+}
+
+// Scan cases from a quarter of the FRGC image (fast), everything else the defaults.
+CaseOptions QuarterFrgcScanner() {
+  CaseOptions options;
+  options.scanner.rows = 240;
+  options.scanner.cols = 320;
+  options.scanner.pixel_size_mm = 1.3;
+  return options;
+}
+
 TEST(Align, RecoversAKnownSimilarityOfTheTemplateItself) {
   const Mesh& tmpl = testing::SmallFaceTemplate();
   // Scales over six decades, rotations up to 30 degrees about assorted axes.
@@ -78,17 +97,10 @@ TEST(Align, RecoversAKnownSimilarityOfTheTemplateItself) {
 
 TEST(Align, InvariantToTheScanUnit) {
   const Mesh& tmpl = testing::SmallFaceTemplate();
-  FaceModel model([] {
-    TemplateOptions options;
-    options.target_vertices = 3000;
-    return options;
-  }());
+  const FaceModel& model = FaceModel3000();
   SynthFaceOptions face;
   face.mean_identity = true;
-  CaseOptions case_options;
-  case_options.scanner.rows = 240;  // A quarter of the FRGC image keeps the test fast.
-  case_options.scanner.cols = 320;
-  case_options.scanner.pixel_size_mm = 1.3;
+  const CaseOptions case_options = QuarterFrgcScanner();
   const ScanCase scan_case = MakeSynthScanCase(model, face, case_options, 5);
   const AlignResult reference = Align(tmpl, scan_case.scan, SicpOptions());
   for (const double factor : {1e-3, 1e3}) {
@@ -108,9 +120,7 @@ TEST(Align, InvariantToTheScanUnit) {
 
 TEST(Align, SurvivesScalpNeckShouldersHolesNoiseAndRotation) {
   const Mesh& tmpl = testing::SmallFaceTemplate();
-  TemplateOptions template_options;
-  template_options.target_vertices = 3000;
-  const FaceModel model(template_options);
+  const FaceModel& model = FaceModel3000();
   SynthFaceOptions face;
   face.mean_identity = true;  // The template's own shape: the true similarity is exact.
   face.expression = {{"smile_left", 0.6}};
@@ -133,20 +143,15 @@ TEST(Align, SurvivesScalpNeckShouldersHolesNoiseAndRotation) {
 // the search's rotations about the scan's facing find it.
 TEST(Align, FindsAFaceOnlyScanInACamerasFrame) {
   const Mesh& tmpl = testing::SmallFaceTemplate();
-  TemplateOptions template_options;
-  template_options.target_vertices = 3000;
-  const FaceModel model(template_options);
+  const FaceModel& model = FaceModel3000();
   SynthFaceOptions face;
   face.mean_identity = true;
-  CaseOptions case_options;
+  CaseOptions case_options = QuarterFrgcScanner();
   case_options.distractors.scalp = false;
   case_options.distractors.hair = false;
   case_options.distractors.ears = false;
   case_options.distractors.neck = false;
   case_options.distractors.shoulders = false;
-  case_options.scanner.rows = 240;
-  case_options.scanner.cols = 320;
-  case_options.scanner.pixel_size_mm = 1.3;
   const ScanCase scan_case = MakeSynthScanCase(model, face, case_options, 4);
   const Sim3 cameras[] = {
       Similarity(1.0, 180.0, {1, 0, 0}, {0, 0, 1200}),      // y down, looking down -z.

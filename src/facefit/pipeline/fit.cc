@@ -93,6 +93,17 @@ void ShellFitOptions::Check() const {
   if (!IsNonNegativeFinite(landmark_weight)) {
     ThrowExpected("ShellFitOptions::landmark_weight", ">= 0", std::to_string(landmark_weight));
   }
+  if (!landmark_weights.empty() && landmark_weights.size() != landmark_vertices.size()) {
+    ThrowExpected(
+        "ShellFitOptions::landmark_weights",
+        "none or one per landmark vertex (" + std::to_string(landmark_vertices.size()) + ")",
+        std::to_string(landmark_weights.size()));
+  }
+  for (const double weight : landmark_weights) {
+    if (!IsNonNegativeFinite(weight)) {
+      ThrowExpected("ShellFitOptions::landmark_weights", "weights >= 0", std::to_string(weight));
+    }
+  }
   if (initial_positions.rows() > 0 && !initial_positions.allFinite()) {
     ThrowExpected("ShellFitOptions::initial_positions", "finite positions", "NaN or infinity");
   }
@@ -212,7 +223,10 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
     double total() const { return shell + fit; }
   };
   const std::vector<int>& landmarks = options_.landmark_vertices;
-  const double landmark_weight = options_.landmark_weight;
+  auto landmark_weight = [this](size_t l) {
+    return options_.landmark_weights.empty() ? options_.landmark_weight
+                                             : options_.landmark_weights[l];
+  };
   auto objective = [&](const Points& displacements, const Pairs& pairs,
                        const StageCoefficients& k) {
     Objective e;
@@ -220,8 +234,9 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
     e.fit = RobustFitEnergy(displacements, pairs.target - rest, pairs.weight, k.kc, loss.get());
     for (size_t l = 0; l < landmarks.size(); ++l) {
       const int v = landmarks[l];
-      e.fit += k.kc * landmark_weight *
-               (rest.row(v) + displacements.row(v) - options_.landmark_positions.row(l)).squaredNorm();
+      e.fit +=
+          k.kc * landmark_weight(l) *
+          (rest.row(v) + displacements.row(v) - options_.landmark_positions.row(l)).squaredNorm();
     }
     return e;
   };
@@ -263,10 +278,10 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
       Eigen::VectorXd weights = pairs.weight;
       for (size_t l = 0; l < landmarks.size(); ++l) {
         const int v = landmarks[l];
-        const double total = weights(v) + landmark_weight;
+        const double total = weights(v) + landmark_weight(l);
         if (!(total > 0.0)) continue;
         targets.row(v) = (weights(v) * targets.row(v) +
-                          landmark_weight * (options_.landmark_positions.row(l) - rest.row(v))) /
+                          landmark_weight(l) * (options_.landmark_positions.row(l) - rest.row(v))) /
                          total;
         weights(v) = total;
       }

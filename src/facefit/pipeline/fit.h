@@ -122,6 +122,10 @@ struct ShellFitOptions {
   // Weight of a landmark relative to one accepted pair, >= 0. Default 10: a landmark vertex
   // follows its landmark ten times more than its closest point; the shell spreads the pull.
   double landmark_weight = 10.0;
+  // Per-landmark weights (one per landmark vertex, >= 0) in place of landmark_weight, e.g. a
+  // scan's landmarks beside tracking's smoothness targets; empty uses landmark_weight for all.
+  // Default empty.
+  std::vector<double> landmark_weights;
 
   // Warm start (tracking, a refit): positions (#V by 3, scan frame and units) the first
   // correspondences are searched from; empty starts from the aligned template. The shell's rest
