@@ -308,13 +308,12 @@ void WriteBatchSummary(const std::string& out_dir, std::vector<BatchRecord> reco
   int counts[3] = {0, 0, 0};
   for (const BatchRecord& r : records) ++counts[StatusRank(r.status)];
   std::ostringstream html;
-  html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>facefit batch</title>\n"
-          "<style>body{font-family:sans-serif;margin:1em}table{border-collapse:collapse}"
-          "td,th{border-bottom:1px solid #ccc;padding:4px 8px;text-align:left;vertical-align:top}"
-          "img{width:160px}.failed{color:#b00}.suspect{color:#b60}.ok{color:#070}</style>"
-          "</head><body>\n<h1>facefit batch</h1>\n<p>"
-       << records.size() << " scans: " << counts[2] << " ok, " << counts[1] << " suspect, "
-       << counts[0] << " failed (failed and suspect first; summary.csv has every row).</p>\n"
+  html << HtmlPageStart("facefit batch",
+                        "td{vertical-align:top}img{width:160px}.failed{color:#b00}"
+                        ".suspect{color:#b60}.ok{color:#070}")
+       << "<h1>facefit batch</h1>\n<p>" << records.size() << " scans: " << counts[2] << " ok, "
+       << counts[1] << " suspect, " << counts[0]
+       << " failed (failed and suspect first; summary.csv has every row).</p>\n"
        << "<table>\n<tr><th>fit over scan</th><th>id</th><th>status</th><th>why</th><th>rms</th>"
           "<th>accepted</th><th>scale</th><th>seconds</th></tr>\n";
   for (const BatchRecord& r : records) {
@@ -334,7 +333,7 @@ void WriteBatchSummary(const std::string& out_dir, std::vector<BatchRecord> reco
     }
     html << "<td>" << Number(r.seconds, "%.2f") << "</td></tr>\n";
   }
-  html << "</table>\n</body></html>\n";
+  html << "</table>\n" << HtmlPageEnd();
   WriteFileAtomically((fs::path(out_dir) / "index.html").string(), html.str());
 }
 

@@ -35,6 +35,7 @@
 #include "facefit/pipeline/expressions.h"
 #include "facefit/pipeline/fit.h"
 #include "facefit/pipeline/texture.h"
+#include "facefit/render/plot.h"
 #include "facefit/render/report.h"
 #include "facefit/synth/face_model.h"
 #include "facefit/synth/synth_case.h"
@@ -214,9 +215,7 @@ std::string DataDir() {
 // Links to the run reports, one page.
 void WriteIndex(const std::string& out_dir, const std::vector<std::pair<std::string, std::string>>& runs) {
   std::ostringstream html;
-  html << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>facefit demo"
-       << "</title>\n<style>body{font-family:sans-serif;margin:1.5em}</style>\n</head>\n<body>\n"
-       << "<h1>facefit demo</h1>\n<ul>\n";
+  html << HtmlPageStart("facefit demo") << "<h1>facefit demo</h1>\n<ul>\n";
   for (const auto& [dir, description] : runs) {
     html << "<li><a href=\"" << dir << "/report/index.html\">" << description << "</a>";
     if (fs::is_regular_file(fs::path(out_dir) / dir / "report" / "viewer.html")) {
@@ -224,7 +223,7 @@ void WriteIndex(const std::string& out_dir, const std::vector<std::pair<std::str
     }
     html << "</li>\n";
   }
-  html << "</ul>\n</body>\n</html>\n";
+  html << "</ul>\n" << HtmlPageEnd();
   WriteFileAtomically((fs::path(out_dir) / "index.html").string(), html.str());
 }
 

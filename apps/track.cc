@@ -308,15 +308,8 @@ void WriteTrackReport(const std::string& out_dir, const std::vector<std::string>
                 metrics.at("suspect").get<int>(), metrics.at("skipped").get<int>(),
                 metrics.at("frames_per_second").get<double>());
   const std::string html =
-      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
-      HtmlEscape(options.title) +
-      "</"
-      "title>\n<style>body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:"
-      "collapse}"
-      "th,td{border:1px solid #ddd;padding:3px "
-      "8px;text-align:left;font-size:0.92em}th{background:#f4f4f4}"
-      "img{max-width:100%}</style>\n</head>\n<body>\n<h1>" +
-      HtmlEscape(options.title) + "</h1>\n<p>" + cell +
+      HtmlPageStart(options.title, "img{max-width:100%}") + "<h1>" + HtmlEscape(options.title) +
+      "</h1>\n<p>" + cell +
       " Frames and their records: <code>../frame_NNNNN.obj</code>, "
       "<code>../frame_NNNNN.json</code>, "
       "<code>../metrics.json</code>, <code>../sequence.glb</code>.</p>\n" +
@@ -326,7 +319,7 @@ void WriteTrackReport(const std::string& out_dir, const std::vector<std::string>
       "fraction per frame\"> <a "
       "href=\"track_rms.svg\">SVG</a></p>\n<table>\n<tr><th>frame</th><th>source</th>"
       "<th>status</th><th>RMS</th><th>accepted</th><th>seconds</th></tr>\n" +
-      rows + "</table>\n</body>\n</html>\n";
+      rows + "</table>\n" + HtmlPageEnd();
   WriteFileAtomically((report_dir / "index.html").string(), html);
 }
 

@@ -1,8 +1,9 @@
 // The report's 3D view in a real browser (tests/tools/viewer_check.cjs: Debian's chromium,
 // headless, WebGL through SwiftShader, every request outside file:// blocked), for the runs that
 // write one: the demo's (the README's first command) and a tracked sequence's. These tests run
-// alone (RUN_SERIAL in tests/CMakeLists.txt), so the time-to-interactive they measure is the
-// page's, not the other tests'. Screenshots go into each test's folder.
+// alone (RUN_SERIAL in tests/CMakeLists.txt); they print the time to interactive but do not judge
+// it (a busy machine, e.g. a CI run beside them, doubles it): .ci/run checks the 2 s goal on the
+// demo's views. Screenshots go into each test's folder.
 
 #include <gtest/gtest.h>
 
@@ -22,8 +23,7 @@ using testing::RunFacefit;
 
 // The default demo: the page loads with no console error and no request, shows the face, hiding
 // the scan changes the picture where the scan was, the view buttons move the camera, the rig's
-// jaw_open slider moves the mouth; the report stays under 20 MB and the page is interactive
-// within 2 s.
+// jaw_open slider moves the mouth; the report stays under 20 MB.
 TEST(ViewerInABrowser, TheDemosViewShowsScanFitAndRigAndNothingLeavesTheMachine) {
   if (!ViewerBuilt()) FACEFIT_SKIP_WITHOUT_NODE_TOOL(ViewerBuildNote());
   const std::string dir = testing::MakeTempDir("viewer-demo");
@@ -38,7 +38,7 @@ TEST(ViewerInABrowser, TheDemosViewShowsScanFitAndRigAndNothingLeavesTheMachine)
             std::string::npos);
   FACEFIT_EXPECT_VIEWER_CHECKS(
       (report / "viewer.html").string(), dir + "/browser",
-      "--hide=scan --morph=rig:jaw_open --max-ready-ms=2000 --max-mb=20 --report-dir=" +
+      "--hide=scan --morph=rig:jaw_open --max-ready-ms=0 --max-mb=20 --report-dir=" +
           report.string());
 }
 
@@ -65,7 +65,7 @@ TEST(ViewerInABrowser, ATrackedSequencePlaysAndPausesAndFollowsItsSlider) {
   ASSERT_TRUE(fs::is_regular_file(out + "/report/viewer.html")) << run.output;
   EXPECT_NE(index.find("href=\"viewer.html\""), std::string::npos);
   FACEFIT_EXPECT_VIEWER_CHECKS(out + "/report/viewer.html", dir + "/browser",
-                               "--sequence=tracked --max-ready-ms=2000");
+                               "--sequence=tracked --max-ready-ms=0");
 }
 
 }  // namespace

@@ -10,15 +10,8 @@ namespace fs = std::filesystem;
 GltfValidation ValidateGltf(const std::string& path) {
   GltfValidation result;
   const fs::path source = SourceDir();
-  if (RunCommand("node --version > /dev/null 2>&1") != 0) {
-    result.why_not = "no `node` on PATH (scripts/install_deps.sh installs Debian's nodejs)";
-    return result;
-  }
-  if (!fs::exists(source / "tests/tools/node_modules/gltf-validator")) {
-    result.why_not = "tests/tools/node_modules/gltf-validator is missing (`npm ci` in tests/tools; "
-                     "scripts/install_deps.sh runs it when the npm registry is reachable)";
-    return result;
-  }
+  result.why_not = NodeToolMissing("gltf-validator");
+  if (!result.why_not.empty()) return result;
   std::string output;
   const int code = RunCommand("node '" + (source / "tests/tools/validate_gltf.cjs").string() + "' '" +
                                   path + "'",

@@ -11,16 +11,8 @@ ViewerCheck RunViewerCheck(const std::string& html, const std::string& out_dir,
                            const std::string& options) {
   ViewerCheck check;
   const fs::path source = SourceDir();
-  if (RunCommand("node --version > /dev/null 2>&1") != 0) {
-    check.why_not = "no `node` on PATH (scripts/install_deps.sh installs Debian's nodejs)";
-    return check;
-  }
-  if (!fs::exists(source / "tests/tools/node_modules/playwright-core")) {
-    check.why_not =
-        "tests/tools/node_modules/playwright-core is missing (`npm ci` in tests/tools; "
-        "scripts/install_deps.sh runs it when the npm registry is reachable)";
-    return check;
-  }
+  check.why_not = NodeToolMissing("playwright-core");
+  if (!check.why_not.empty()) return check;
   const int code = RunCommand("node '" + (source / "tests/tools/viewer_check.cjs").string() +
                                   "' --html='" + html + "' --out='" + out_dir + "' " + options,
                               &check.output);

@@ -4,7 +4,7 @@
 //    "blocked_requests", "console_errors", "screenshots"}
 // Exit 0: every check passed; 1: one failed; 2: it could not run ({"ran": false, "why_not"}).
 // Usage: node tests/tools/viewer_check.cjs --html=DIR/viewer.html --out=DIR [--morph=LAYER:NAME]
-//   [--sequence=LAYER] [--hide=LAYER] [--max-ready-ms=2000] [--report-dir=DIR --max-mb=20]
+//   [--sequence=LAYER] [--hide=LAYER] [--max-ready-ms=2000 (0: no limit)] [--report-dir=DIR --max-mb=20]
 //   [--chromium=PATH]   (default: $FACEFIT_CHROMIUM, else /usr/bin/chromium)
 'use strict';
 const fs = require('fs');
@@ -341,11 +341,13 @@ async function main() {
     );
     if (!ready) return null;
 
-    const maxReadyMs = Number(args['max-ready-ms'] || 2000);
+    // 0: measured and printed, not judged (unit tests run on busy machines; the goal is checked
+    // where the machine is the page's alone, e.g. .ci/run on the demo's views).
+    const maxReadyMs = Number(args['max-ready-ms'] ?? 2000);
     check(
       'interactive_ms',
-      result.ready_ms <= maxReadyMs,
-      `ready_ms ${result.ready_ms} (limit ${maxReadyMs})`,
+      maxReadyMs === 0 || result.ready_ms <= maxReadyMs,
+      `ready_ms ${result.ready_ms} (${maxReadyMs === 0 ? 'no limit' : `limit ${maxReadyMs}`})`,
     );
 
     await viewer(installPageHelpers);

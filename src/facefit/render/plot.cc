@@ -22,6 +22,25 @@ void PlotOptions::Check() const {
   }
 }
 
+std::string HtmlPageStart(const std::string& title, const std::string& extra_css) {
+  return "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
+         HtmlEscape(title) +
+         "</title>\n<style>\n"
+         "body{font-family:sans-serif;margin:1.5em;color:#222;max-width:1600px}\n"
+         "h1{margin-bottom:0.2em}h2{border-bottom:1px solid #ccc;padding-bottom:0.2em;"
+         "margin-top:1.6em}\n"
+         "table{border-collapse:collapse;margin:0.5em 0 1em 0}th,td{border:1px solid #ddd;"
+         "padding:3px 8px;text-align:left;font-size:0.92em}\n"
+         "th{background:#f4f4f4}figure{margin:0.8em 0 1.4em 0}figcaption{color:#444;"
+         "max-width:70em}\n"
+         ".row{display:flex;flex-wrap:wrap;gap:6px;align-items:center}.row img{max-width:100%;"
+         "border:1px solid #eee}\n"
+         "nav a{margin-right:1em}code{background:#f4f4f4;padding:0 3px}\n" +
+         extra_css + (extra_css.empty() ? "" : "\n") + "</style>\n</head>\n<body>\n";
+}
+
+std::string HtmlPageEnd() { return "</body>\n</html>\n"; }
+
 std::string HtmlEscape(const std::string& text) {
   std::string out;
   for (char c : text) {

@@ -13,6 +13,12 @@ namespace facefit {
 // `text` with &, <, > and " escaped for HTML and SVG text and attribute values.
 std::string HtmlEscape(const std::string& text);
 
+// The head of facefit's HTML pages (reports, the batch index, the demo index): doctype, UTF-8,
+// the title (escaped), the shared style sheet plus `extra_css`, and the opening <body>. End the
+// page with HtmlPageEnd().
+std::string HtmlPageStart(const std::string& title, const std::string& extra_css = "");
+std::string HtmlPageEnd();
+
 struct PlotSeries {
   // Legend entry; empty keeps the series out of the legend. Default empty.
   std::string label;

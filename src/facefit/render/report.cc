@@ -409,6 +409,9 @@ class ReportBuilder {
   std::vector<std::unique_ptr<Mesh>> stages_;
   std::vector<std::string> stage_names_;
   std::unique_ptr<SurfaceIndex> scan_index_;
+  // The scan's texture image, read once for the textured pictures and the 3D view (LoadRun);
+  // empty when the scan has no UVs or no readable image.
+  std::optional<Image> scan_texture_;
   ViewFrame scan_frame_;
   std::string units_ = "scan units";
   // The fitted template's distances to the scan and the top of their colour range (AddFit).
@@ -465,6 +468,10 @@ void ReportBuilder::LoadRun() {
   if (scan_path.empty()) scan_path = recorded("scan");
   template_ = LoadOptional(template_path);
   scan_ = LoadOptional(scan_path);
+  if (scan_ != nullptr && scan_->has_uvs() && !scan_->texture_path.empty() &&
+      fs::is_regular_file(scan_->texture_path)) {
+    scan_texture_ = ReadImage(scan_->texture_path);
+  }
   aligned_ = LoadOptional(FindMeshFile(run_dir_, "aligned"));
   fitted_ = LoadOptional(FindMeshFile(run_dir_, "fitted"));
   ground_truth_ = LoadOptional(FindMeshFile(run_dir_, "ground_truth"));
@@ -519,10 +526,7 @@ void ReportBuilder::AddInputs() {
       shaded.images.push_back(SavePng("scan_" + ViewName(view) + ".png", ShadedPicture(*scan_, scan_frame_, view, p)));
     }
     AddFigure(shaded);
-    std::optional<Image> texture;
-    if (!scan_->texture_path.empty() && scan_->has_uvs() && fs::is_regular_file(scan_->texture_path)) {
-      texture = ReadImage(scan_->texture_path);
-    }
+    const std::optional<Image>& texture = scan_texture_;
     if (texture || scan_->has_colors()) {
       Figure textured{"Inputs", texture ? "Scan, textured" : "Scan, vertex colours", {},
                       texture ? "The scan with its texture image." : "The scan with its per-vertex colours."};
@@ -977,10 +981,7 @@ void ReportBuilder::AddViewer() {
     layer.kind = scan_->num_triangles() > 0 ? ViewerLayer::Kind::kMesh : ViewerLayer::Kind::kPoints;
     layer.color = p.scan_color;
     layer.mesh = *scan_;
-    if (scan_->has_uvs() && !scan_->texture_path.empty() &&
-        fs::is_regular_file(scan_->texture_path)) {
-      layer.texture = ReadImage(scan_->texture_path);
-    }
+    if (scan_texture_) layer.texture = *scan_texture_;
     scene.layers.push_back(std::move(layer));
   }
   if (aligned_ != nullptr) {
@@ -1082,14 +1083,7 @@ std::string ReportBuilder::Html() const {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   char when[64];
   std::strftime(when, sizeof(when), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-  html << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << HtmlEscape(options_.title)
-       << "</title>\n<style>\n"
-       << "body{font-family:sans-serif;margin:1.5em;color:#222;max-width:1600px}\n"
-       << "h1{margin-bottom:0.2em}h2{border-bottom:1px solid #ccc;padding-bottom:0.2em;margin-top:1.6em}\n"
-       << "table{border-collapse:collapse;margin:0.5em 0 1em 0}th,td{border:1px solid #ddd;padding:3px 8px;text-align:left;font-size:0.92em}\n"
-       << "th{background:#f4f4f4}figure{margin:0.8em 0 1.4em 0}figcaption{color:#444;max-width:70em}\n"
-       << ".row{display:flex;flex-wrap:wrap;gap:6px;align-items:center}.row img{max-width:100%;border:1px solid #eee}\n"
-       << "nav a{margin-right:1em}code{background:#f4f4f4;padding:0 3px}\n</style>\n</head>\n<body>\n";
+  html << HtmlPageStart(options_.title);
   html << "<h1>" << HtmlEscape(options_.title) << "</h1>\n<p>Run directory <code>"
        << HtmlEscape(run_dir_.string()) << "</code>, report written " << when << ".</p>\n";
   if (!summary_.viewer_path.empty()) {
@@ -1152,7 +1146,8 @@ std::string ReportBuilder::Html() const {
       html << "<li><code>" << HtmlEscape(file) << "</code> (outside the run directory)</li>\n";
     }
   }
-  html << "<li><a href=\"metrics.json\">report/metrics.json</a> (the numbers above)</li>\n</ul>\n</body>\n</html>\n";
+  html << "<li><a href=\"metrics.json\">report/metrics.json</a> (the numbers above)</li>\n</ul>\n"
+       << HtmlPageEnd();
   return html.str();
 }
 
