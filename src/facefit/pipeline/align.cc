@@ -16,7 +16,6 @@
 #include "facefit/correspond/pairs.h"
 #include "facefit/geometry/closest_point.h"
 #include "facefit/mesh/normals.h"
-#include "facefit/mesh/topology.h"
 #include "facefit/pipeline/align_search.h"
 #include "facefit/pipeline/mirror_plane.h"
 #include "facefit/util/errors.h"
@@ -546,8 +545,7 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
     ThrowExpected("scan", "finite vertices spread in space",
                   "an RMS radius of " + Str(scan_radius));
   }
-  const ScanCloud cloud(scan.positions, scan_normals, scan_radius / 100.0,
-                        BoundaryVertexFlags(scan.triangles, scan.num_vertices()));
+  const ScanCloud cloud(scan.positions, scan_normals, scan_radius / 100.0);
 
   const Sim3 centroid_start = CentroidStart(template_mesh, scan, options.estimate_scale);
   Sim3 start = centroid_start;

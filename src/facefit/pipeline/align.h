@@ -19,12 +19,12 @@
 //       vertices landing within about 0.1 h of scan points with compatible normals (occupancy
 //       grids, one per scale).
 //    b. The 16 best distinct ones refined by a short robust SICP on the thinned scan (nearest
-//       points off the scan's boundary, normals within 60 degrees, a distance threshold
-//       annealed from 0.5 h to 0.04 h, point-to-plane steps, scale within x1.5), by successive
-//       halving: all for 5 iterations on 128 vertices, the best 6 to iteration 14 and the best 3 to
-//       20 on 256, scored by the fraction of vertices within 0.1 h, then 0.05 h, of a compatible
-//       scan point. That score is scale-aware: a template shrinking onto part of the scan does not
-//       gain by it, as it would by an RMS. The winner starts the SICP iterations.
+//       points, normals within 60 degrees, a distance threshold annealed from 0.5 h to 0.04 h,
+//       point-to-plane steps, scale within x1.5), by successive halving: all for 5 iterations
+//       on 128 vertices, the best 6 to iteration 14 and the best 3 to 20 on 256, scored by the
+//       fraction of vertices within 0.1 h, then 0.05 h, of a compatible scan point. That score
+//       is scale-aware: a template shrinking onto part of the scan does not gain by it, as it
+//       would by an RMS. The winner starts the SICP iterations.
 //    This survives the scalp, hair, neck and shoulders that bias eq. 3 and the rotations (up to
 //    init_max_rotation_deg) that defeat R = I.
 // 2. SICP iterations: closest points on the scan surface (correspond/pairs.h) for the sampled

@@ -90,13 +90,11 @@ struct ScanCloud::Tree {
   std::unique_ptr<Index> index;
 };
 
-ScanCloud::ScanCloud(const Points& positions, const Points& normals, double voxel_size,
-                     const std::vector<bool>& boundary)
+ScanCloud::ScanCloud(const Points& positions, const Points& normals, double voxel_size)
     : voxel_size_(voxel_size), tree_(std::make_unique<Tree>()) {
   CHECK_GT(voxel_size, 0.0);
   CHECK_EQ(positions.rows(), normals.rows());
   CHECK_GT(positions.rows(), 0);
-  CHECK(boundary.empty() || static_cast<Eigen::Index>(boundary.size()) == positions.rows());
   // One point per occupied voxel: the first vertex that falls in it (vertex order is arbitrary
   // but fixed, so the cloud is deterministic).
   const Eigen::RowVector3d origin = positions.colwise().minCoeff();
@@ -109,12 +107,7 @@ ScanCloud::ScanCloud(const Points& positions, const Points& normals, double voxe
     const std::uint64_t key = (static_cast<std::uint64_t>(cell(0)) << 42) ^
                               (static_cast<std::uint64_t>(cell(1)) << 21) ^
                               static_cast<std::uint64_t>(cell(2));
-    const auto [it, inserted] = first_in_voxel.emplace(key, static_cast<int>(kept.size()));
-    if (inserted) {
-      kept.push_back(i);
-      boundary_.push_back(false);
-    }
-    if (!boundary.empty() && boundary[i]) boundary_[it->second] = true;
+    if (first_in_voxel.emplace(key, i).second) kept.push_back(i);
   }
   if (kept.empty()) {
     ThrowExpected("scan", "triangles with a non-zero area", "only degenerate triangles");
@@ -361,11 +354,8 @@ void RefineOnCloud(const AlignTemplate& tmpl, const Points& source, const Points
       const Eigen::Vector3d y = *pose * Eigen::Vector3d(source.row(k));
       double d2 = 0.0;
       const int nearest = cloud.NearestWithin(y, threshold, &d2);
-      // A point on the scan's boundary is where a template reaching past a partial scan (a
-      // face-only capture, a template with neck and ears) finds its nearest point; pairing
-      // there pulls the template inward, so that it shrinks onto part of the scan.
       const bool compatible =
-          nearest >= 0 && !cloud.on_boundary(nearest) &&
+          nearest >= 0 &&
           cloud.normals().row(nearest).dot(pose->rotation * source_normals.row(k).transpose()) >=
               kMinNormalCosine;
       if (compatible) {

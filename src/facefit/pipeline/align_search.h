@@ -36,10 +36,8 @@ std::vector<int> FarthestPointSample(const Points& points, int count, std::uint6
 class ScanCloud {
  public:
   // `positions` and `normals` (#V by 3, scan frame) of the scan's vertices; voxel edge
-  // `voxel_size` (scan units, > 0). `boundary` (#V, or empty for none) flags the scan's boundary
-  // vertices; a cloud point is on the boundary when any vertex of its voxel is.
-  ScanCloud(const Points& positions, const Points& normals, double voxel_size,
-            const std::vector<bool>& boundary = {});
+  // `voxel_size` (scan units, > 0).
+  ScanCloud(const Points& positions, const Points& normals, double voxel_size);
   ~ScanCloud();
   ScanCloud(const ScanCloud&) = delete;
   ScanCloud& operator=(const ScanCloud&) = delete;
@@ -51,7 +49,6 @@ class ScanCloud {
 
   const Points& positions() const { return positions_; }  // #C by 3.
   const Points& normals() const { return normals_; }      // #C by 3, unit.
-  bool on_boundary(int i) const { return boundary_[i]; }
   double voxel_size() const { return voxel_size_; }
   int size() const { return static_cast<int>(positions_.rows()); }
 
@@ -59,7 +56,6 @@ class ScanCloud {
   struct Tree;
   Points positions_;
   Points normals_;
-  std::vector<bool> boundary_;  // #C.
   double voxel_size_;
   std::unique_ptr<Tree> tree_;
 };
