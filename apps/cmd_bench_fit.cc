@@ -543,7 +543,8 @@ IterationSplit SplitOf(const FitResult& fit) {
   return split;
 }
 
-// Align + fit of the ICT template on a ~100k-point scan: closed form vs Ceres.
+// Align + fit of the ICT template on a ~100k-point scan: closed form vs Ceres, and the closed
+// form with kept factors (ShellFitOptions::factor_reuse at ratio 8) when the flags solve exactly.
 nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_options,
                         const std::vector<std::string>& solvers) {
   std::vector<BenchCase> cases = IctCases(1);
@@ -552,9 +553,27 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
               c.template_mesh->num_vertices(), c.name.c_str(), c.scan.num_vertices());
   nlohmann::json result = nlohmann::json::array();
   double closed_form_seconds = NAN;
+  struct Run {
+    std::string solver;
+    double reuse_ratio;
+  };
+  std::vector<Run> runs;
   for (const std::string& solver : solvers) {
+    runs.push_back({solver, base.factor_reuse.max_ratio});
+    if (solver == "closed_form" && base.factor_reuse.max_ratio == 1.0) {
+      runs.push_back({"kept_factor", 8.0});
+    }
+  }
+  // A first fit warms the allocator's pages, so that no timed row pays the process's first page
+  // faults (they made the first of two identical fits ~10 % slower).
+  Fit(*c.template_mesh, c.scan, Align(*c.template_mesh, c.scan, sicp_options).scan_from_template,
+      base);
+  for (const Run& run : runs) {
+    const std::string& solver = run.solver;
     ShellFitOptions options = base;
-    options.solver = ParseFitSolver(solver, "--bench_fit_solvers");
+    options.solver =
+        ParseFitSolver(solver == "kept_factor" ? "closed_form" : solver, "--bench_fit_solvers");
+    options.factor_reuse.max_ratio = run.reuse_ratio;
     const Stopwatch stopwatch;
     const double start_cpu = CpuSeconds();
     const AlignResult align = Align(*c.template_mesh, c.scan, sicp_options);
@@ -566,12 +585,12 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
                 solver.c_str(), fit.energy_name.c_str(), align_seconds, fit.seconds, total,
                 total_cpu);
     if (std::isfinite(closed_form_seconds) && solver != "closed_form") {
-      std::printf(" (%.1fx the closed form's wall time)", total / closed_form_seconds);
+      std::printf(" (%.2fx the closed form's wall time)", total / closed_form_seconds);
     }
     std::printf("; setup %.3f, pairs %.3f, solve %.3f; peak memory so far %.0f MB\n",
                 fit.setup_seconds, fit.pair_seconds, fit.solve_seconds, PeakMemoryMb());
     const IterationSplit split = SplitOf(fit);
-    if (solver == "closed_form") {
+    if (solver != "ceres") {
       std::printf("    per iteration (ms, %d iterations): %s\n", fit.iterations,
                   split.Format().c_str());
     }
@@ -583,6 +602,7 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
     }
     std::printf("\n");
     result.push_back({{"solver", solver},
+                      {"factor_reuse_ratio", run.reuse_ratio},
                       {"energy", fit.energy_name},
                       {"align_seconds", align_seconds},
                       {"fit_seconds", fit.seconds},

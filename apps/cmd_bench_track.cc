@@ -126,8 +126,8 @@ class CaptureCorrespondence {
     }
   }
   int measured() const { return static_cast<int>(measured_.size()); }
-  CaptureScore Score(const Mesh& frame, const Points& fit) const {
-    const SurfaceIndex surface(frame);
+  // `surface`: frame's index (one per frame serves every fit scored on it).
+  CaptureScore Score(const Mesh& frame, const SurfaceIndex& surface, const Points& fit) const {
     std::vector<double> errors;
     CaptureScore score;
     for (const int i : measured_) {
@@ -191,10 +191,11 @@ void BenchCapture(const std::string& template_path, const TrackOptions& options,
       "correspondence mean | median | p90 | surface | from scratch verdict |\n"
       "|---|---|---|---|---|---|---|---|---|---|\n");
   for (size_t k = 0; k < frames.size(); ++k) {
-    const CaptureScore track_score = correspondence.Score(meshes[k], tracked[k]);
+    const SurfaceIndex surface(meshes[k]);
+    const CaptureScore track_score = correspondence.Score(meshes[k], surface, tracked[k]);
     const ScanFit alone = AlignAndFitScan(template_mesh, meshes[k], alone_options);
     const CaptureScore alone_score =
-        correspondence.Score(meshes[k], alone.run.fit.fitted.positions);
+        correspondence.Score(meshes[k], surface, alone.run.fit.fitted.positions);
     std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %s |\n",
                 fs::path(frames[k]).filename().c_str(), track_score.correspondence.mean,
                 track_score.correspondence.median, track_score.correspondence.p90,
@@ -322,14 +323,9 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
     if (FLAGS_bench_track_from_scratch) {
       const Stopwatch clock;
       ScanFitOptions frame_options = alone_options;
-      std::unique_ptr<Sim3> landmark_start;
       if (FLAGS_bench_track_landmarks) {
-        frame_options.fit.landmark_vertices = options.template_landmarks;
-        frame_options.fit.landmark_positions =
-            ReadLandmarkPositions((folder / "scan.csv").string());
-        landmark_start = std::make_unique<Sim3>(LandmarkStart(
-            template_mesh, options.template_landmarks, frame_options.fit.landmark_positions));
-        frame_options.landmark_start = landmark_start.get();
+        UseScanLandmarks(template_mesh, options.template_landmarks, (folder / "scan.csv").string(),
+                         &frame_options);
       }
       const ScanFit alone = AlignAndFitScan(template_mesh, scan, frame_options);
       seconds = clock.Seconds();

@@ -381,6 +381,9 @@ int RunCompare(const std::vector<std::string>& positional) {
   // The reference is the plain closed form with CHOLMOD; variants change one thing from it.
   base.solver = FitSolver::kClosedForm;
   base.shell.linear_solver = ShellLinearSolver::kCholmodSupernodal;
+  // Every iteration solved exactly, as Ceres does, so that the fit rows differ by their solver
+  // alone (a kept factor's CG steps would differ from both).
+  base.factor_reuse.max_ratio = 1.0;
   const std::string base_loss = base.loss;
   base.loss = "none";
   const std::vector<Variant> variants = ParseVariants(FLAGS_variants, base);

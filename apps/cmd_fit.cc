@@ -125,22 +125,6 @@ int RunFit(const std::vector<std::string>& positional) {
     CheckTextureOutputs(FLAGS_texture_dir, inputs, scan);
     texture_landmarks = TextureLandmarksFromFlags(template_mesh.num_vertices());
   }
-  std::unique_ptr<Sim3> landmark_start;
-  if (!FLAGS_scan_landmarks.empty()) {
-    fit_options.landmark_vertices = ReadVertexIndexList(FLAGS_template_landmarks);
-    fit_options.landmark_positions = ReadLandmarkPositions(FLAGS_scan_landmarks);
-    if (fit_options.landmark_positions.rows() !=
-        static_cast<Eigen::Index>(fit_options.landmark_vertices.size())) {
-      ThrowExpected(FLAGS_scan_landmarks,
-                    "one landmark per vertex of " + FLAGS_template_landmarks + " (" +
-                        std::to_string(fit_options.landmark_vertices.size()) + ")",
-                    std::to_string(fit_options.landmark_positions.rows()) + " landmarks");
-    }
-    CheckIndicesInRange(fit_options.landmark_vertices, template_mesh.num_vertices(),
-                        FLAGS_template_landmarks);
-    landmark_start = std::make_unique<Sim3>(LandmarkStart(
-        template_mesh, fit_options.landmark_vertices, fit_options.landmark_positions));
-  }
   std::printf("facefit fit: template %s (%d vertices), scan %s (%d vertices)\n",
               FLAGS_template.c_str(), template_mesh.num_vertices(), FLAGS_scan.c_str(),
               scan.num_vertices());
@@ -150,7 +134,11 @@ int RunFit(const std::vector<std::string>& positional) {
   options.fit = fit_options;
   options.given_pose = given_pose.get();
   options.given_pose_source = FLAGS_transform;
-  options.landmark_start = landmark_start.get();
+  if (!FLAGS_scan_landmarks.empty()) {
+    const std::vector<int> template_landmarks = ReadVertexIndexList(FLAGS_template_landmarks);
+    CheckIndicesInRange(template_landmarks, template_mesh.num_vertices(), FLAGS_template_landmarks);
+    UseScanLandmarks(template_mesh, template_landmarks, FLAGS_scan_landmarks, &options);
+  }
   const ScanFit result = AlignAndFitScan(template_mesh, scan, options);
   const AlignResult& align = result.align;
   const Sim3& scan_from_template = align.scan_from_template;
@@ -160,7 +148,7 @@ int RunFit(const std::vector<std::string>& positional) {
   std::unique_ptr<TextureRun> texture;
   if (appearance != nullptr) {
     texture = std::make_unique<TextureRun>(
-        TextureOfFit(FLAGS_texture_dir, fit, *appearance, scan, fit_options, texture_options));
+        TextureOfFit(FLAGS_texture_dir, fit, *appearance, scan, options.fit, texture_options));
     if (FLAGS_report) {
       const std::vector<Figure> figures =
           MakeTextureFigures(run_dir, fit.fitted, scan, *texture, *appearance, texture_landmarks,
@@ -180,11 +168,11 @@ int RunFit(const std::vector<std::string>& positional) {
     nlohmann::json metrics =
         ScanFitMetrics(result, options, FLAGS_template, FLAGS_scan, template_mesh, scan);
     if (texture != nullptr) metrics["texture"] = TextureRunToJson(*texture, FLAGS_texture_dir);
-    if (!fit_options.landmark_vertices.empty()) {
+    if (!options.fit.landmark_vertices.empty()) {
       metrics["landmarks"] = {{"scan", FLAGS_scan_landmarks},
                               {"template", FLAGS_template_landmarks},
-                              {"count", fit_options.landmark_vertices.size()},
-                              {"weight", fit_options.landmark_weight}};
+                              {"count", options.fit.landmark_vertices.size()},
+                              {"weight", options.fit.landmark_weight}};
     }
     WriteFileAtomically(FLAGS_out_metrics, metrics.dump(2) + "\n");
     std::printf(", %s", FLAGS_out_metrics.c_str());

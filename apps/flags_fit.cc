@@ -35,6 +35,16 @@ DEFINE_int32(stages, 5,
              "Annealing stages (1..1000); ks and kb decrease geometrically from start to end.");
 DEFINE_int32(iterations_per_stage, 5,
              "Fit iterations per stage (1..1000): closest points re-found, then one solve.");
+DEFINE_double(fit_factor_reuse_ratio, 1.0,
+              "Closed form without a loss: a stage whose ks, kb and kc are all within this ratio "
+              "of the last factorised stage's keeps that factor as the preconditioner of "
+              "--fit_factor_reuse_cg_steps conjugate-gradient steps per iteration instead of "
+              "refactorising (>= 1; 1, the default, refactorises at every stage and solves "
+              "exactly, as the paper and the Ceres twin do; 8 factorises twice in the default "
+              "schedule).");
+DEFINE_int32(fit_factor_reuse_cg_steps, 2,
+             "Conjugate-gradient steps per fit iteration on a kept factor (>= 1); see "
+             "--fit_factor_reuse_ratio.");
 DEFINE_int32(anderson_depth, 5,
              "Anderson acceleration of the fit iterations: extrapolate from this many past "
              "iterations, a step kept only when it lowers the fit energy (0..50; 0 disables, the "
@@ -120,6 +130,8 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   options.schedule.kb_end = FLAGS_kb_end;
   options.schedule.stages = FLAGS_stages;
   options.schedule.iterations_per_stage = FLAGS_iterations_per_stage;
+  options.factor_reuse.max_ratio = FLAGS_fit_factor_reuse_ratio;
+  options.factor_reuse.cg_steps = FLAGS_fit_factor_reuse_cg_steps;
   options.anderson_depth = FLAGS_anderson_depth;
   options.max_normal_angle_deg = FLAGS_fit_reject_normal_angle_deg;
   options.reject_scan_boundary = FLAGS_fit_reject_scan_boundary;

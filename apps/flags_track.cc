@@ -67,6 +67,8 @@ TrackOptions TrackOptionsFromFlags() {
   options.next.schedule.kb_start = options.next.schedule.kb_end;
   options.next.schedule.stages = 1;
   options.next.schedule.iterations_per_stage = FLAGS_track_iterations;
+  // One stiffness for every frame: the factor follows the pairs by exact low-rank updates.
+  options.next.factor_reuse.max_ratio = 1.0;
   options.rigid_iterations = FLAGS_track_rigid_iterations;
   options.reanchor = FLAGS_track_reanchor;
   options.realign_suspect = FLAGS_track_realign_suspect;

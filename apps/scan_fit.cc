@@ -5,8 +5,10 @@
 #include <cstdio>
 
 #include "apps/run_report.h"
+#include "facefit/io/landmarks.h"
 #include "facefit/io/transform_json.h"
 #include "facefit/pipeline/figures.h"
+#include "facefit/util/errors.h"
 
 namespace facefit::app {
 namespace {
@@ -37,6 +39,20 @@ double PeakMemoryMb() {
   return usage.ru_maxrss / 1024.0;  // Linux reports kilobytes.
 }
 
+void UseScanLandmarks(const Mesh& template_mesh, const std::vector<int>& template_vertices,
+                      const std::string& file, ScanFitOptions* options) {
+  Points landmarks = ReadLandmarkPositions(file);
+  if (landmarks.rows() != static_cast<Eigen::Index>(template_vertices.size())) {
+    ThrowExpected(file,
+                  "one landmark per template landmark vertex (" +
+                      std::to_string(template_vertices.size()) + ")",
+                  std::to_string(landmarks.rows()) + " landmarks");
+  }
+  options->landmark_start = LandmarkStart(template_mesh, template_vertices, landmarks);
+  options->fit.landmark_vertices = template_vertices;
+  options->fit.landmark_positions = std::move(landmarks);
+}
+
 ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
                         const ScanFitOptions& options) {
   ScanFit result;
@@ -53,11 +69,12 @@ ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
                   scan_from_template.scale);
     }
   } else {
-    align = Align(template_mesh, scan, options.sicp, options.landmark_start);
+    align = Align(template_mesh, scan, options.sicp,
+                  options.landmark_start ? &*options.landmark_start : nullptr);
     scan_from_template = align.scan_from_template;
     result.alignment = AlignResultToJson(align);
     result.alignment["source"] =
-        options.landmark_start != nullptr ? "sicp from the landmarks' similarity" : "sicp";
+        options.landmark_start ? "sicp from the landmarks' similarity" : "sicp";
     if (options.print) {
       std::printf("alignment: SICP, %d iterations, rms %.4g, scale %.6g, %.3f s%s\n",
                   align.iterations, align.rms_history.empty() ? 0.0 : align.rms_history.back(),
@@ -99,6 +116,7 @@ nlohmann::json ScanFitMetrics(const ScanFit& result, const ScanFitOptions& optio
   metrics["normalization"] = ShellNormalizationName(options.fit.operators.normalization);
   metrics["factorizations"] = fit.shell_system->num_factorizations();
   metrics["factor_updates"] = fit.shell_system->num_updates();
+  metrics["factor_reuses"] = fit.shell_system->num_reuses();
   metrics["peak_memory_mb"] = PeakMemoryMb();
   metrics["units"] = "lengths in scan units, energies in scan units squared, times in seconds";
   return metrics;

@@ -3,7 +3,9 @@
 // given pose), the pose refinement, the shell fit, its verdict, and the metrics JSON.
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "facefit/geometry/sim3.h"
 #include "facefit/mesh/mesh.h"
@@ -22,7 +24,7 @@ struct ScanFitOptions {
   const Sim3* given_pose = nullptr;
   std::string given_pose_source;
   // The similarity SICP starts from instead of its search (the landmarks'). Default none.
-  const Sim3* landmark_start = nullptr;
+  std::optional<Sim3> landmark_start;
   // Print what `facefit fit` prints. Default true.
   bool print = true;
 };
@@ -34,6 +36,13 @@ struct ScanFit {
   nlohmann::json alignment;  // The metrics' "alignment" object.
   nlohmann::json verdict;    // VerdictJson of the fit.
 };
+
+// The scan's landmarks from `file` (scan frame, a format ReadLandmarkPositions reads), one per
+// template vertex in `template_vertices`, into `options`: the fit's soft constraints and their
+// similarity as the alignment's start. Throws InputError naming the file and both counts when
+// the counts differ.
+void UseScanLandmarks(const Mesh& template_mesh, const std::vector<int>& template_vertices,
+                      const std::string& file, ScanFitOptions* options);
 
 // Aligns (unless options.given_pose), refines the pose and fits; with options.print, prints what
 // `facefit fit` prints: the alignment line, the stage table, the verdict.

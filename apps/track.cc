@@ -390,27 +390,15 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
       }
       // The frame's landmarks (scan frame), when a file sits beside it; and the options of a
       // full alignment and fit of it (the first frame, or a realigned one) that use them.
-      Points landmarks(0, 3);
       ScanFitOptions full = options.first;
-      std::unique_ptr<Sim3> landmark_start;
       if (!options.template_landmarks.empty()) {
         const std::string file = LandmarksBeside(frames[k]);
         if (!file.empty()) {
-          landmarks = ReadLandmarkPositions(file);
-          if (landmarks.rows() != static_cast<Eigen::Index>(options.template_landmarks.size())) {
-            ThrowExpected(file,
-                          "one landmark per template landmark vertex (" +
-                              std::to_string(options.template_landmarks.size()) + ")",
-                          std::to_string(landmarks.rows()) + " landmarks");
-          }
+          UseScanLandmarks(template_mesh, options.template_landmarks, file, &full);
           record["landmarks"] = file;
-          full.fit.landmark_vertices = options.template_landmarks;
-          full.fit.landmark_positions = landmarks;
-          landmark_start = std::make_unique<Sim3>(
-              LandmarkStart(template_mesh, options.template_landmarks, landmarks));
-          full.landmark_start = landmark_start.get();
         }
       }
+      const Points& landmarks = full.fit.landmark_positions;
       FitResult fit;
       Sim3 pose;
       nlohmann::json verdict;

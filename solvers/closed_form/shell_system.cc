@@ -221,6 +221,15 @@ ShellOperators ComputeShellOperators(const Points& positions, const Triangles& t
   return ops;
 }
 
+void FactorReuse::Check() const {
+  if (!(max_ratio >= 1.0) || !std::isfinite(max_ratio)) {
+    ThrowExpected("FactorReuse::max_ratio", "a finite ratio >= 1", std::to_string(max_ratio));
+  }
+  if (cg_steps < 1) {
+    ThrowExpected("FactorReuse::cg_steps", "an integer >= 1", std::to_string(cg_steps));
+  }
+}
+
 void ShellSystemOptions::Check() const {
   if (!(cg_tolerance > 0.0 && cg_tolerance < 1.0)) {
     ThrowExpected("ShellSystemOptions::cg_tolerance", "a value in (0, 1)",
@@ -256,6 +265,10 @@ struct ShellSystem::Impl {
   Eigen::VectorXd weights;
   bool factorized = false;
   bool analysed = false;
+  // Precondition() kept the factor of other coefficients: Solve() runs this many CG steps (0:
+  // the factor is of the current matrix).
+  int preconditioned_steps = 0;
+  int num_reuses = 0;
 
   // The coefficients and weights the current factor is of (CHOLMOD: updates modify it).
   double factor_ks = -1.0, factor_kb = -1.0, factor_kc = -1.0;
@@ -337,11 +350,41 @@ int ShellSystem::matrix_nonzeros() const { return static_cast<int>(impl_->matrix
 int ShellSystem::last_cg_iterations() const { return impl_->last_cg_iterations; }
 int ShellSystem::num_factorizations() const { return impl_->num_factorizations; }
 int ShellSystem::num_updates() const { return impl_->num_updates; }
+int ShellSystem::num_reuses() const { return impl_->num_reuses; }
 double ShellSystem::factorization_seconds() const { return impl_->factorization_seconds; }
 double ShellSystem::update_seconds() const { return impl_->update_seconds; }
 double ShellSystem::solve_seconds() const { return impl_->solve_seconds; }
 
-void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights) {
+bool ShellSystem::Precondition(double ks, double kb, double kc, const Eigen::VectorXd& weights,
+                               const FactorReuse& reuse) {
+  reuse.Check();
+  const auto within = [&](double factor_value, double value) {
+    if (factor_value == value) return true;
+    if (!(factor_value > 0.0 && value > 0.0)) return false;
+    return std::max(factor_value / value, value / factor_value) <= reuse.max_ratio;
+  };
+  const bool same_coefficients =
+      ks == impl_->factor_ks && kb == impl_->factor_kb && kc == impl_->factor_kc;
+  const bool keep = options_.linear_solver == ShellLinearSolver::kCholmodSupernodal &&
+                    impl_->factor_ks >= 0.0 && !same_coefficients && within(impl_->factor_ks, ks) &&
+                    within(impl_->factor_kb, kb) && within(impl_->factor_kc, kc);
+  if (!keep) {
+    Factorize(ks, kb, kc, weights);
+    return false;
+  }
+  if (impl_->preconditioned_steps > 0 && ks == impl_->ks && kb == impl_->kb && kc == impl_->kc &&
+      weights == impl_->weights) {
+    impl_->preconditioned_steps = reuse.cg_steps;
+    return true;
+  }
+  SetMatrix(ks, kb, kc, weights);
+  impl_->factorized = true;
+  impl_->preconditioned_steps = reuse.cg_steps;
+  ++impl_->num_reuses;
+  return true;
+}
+
+void ShellSystem::SetMatrix(double ks, double kb, double kc, const Eigen::VectorXd& weights) {
   const int n = num_vertices();
   if (!(ks >= 0.0 && kb >= 0.0 && ks + kb > 0.0 && std::isfinite(ks) && std::isfinite(kb))) {
     ThrowExpected("shell coefficients (ks, kb)", "ks >= 0, kb >= 0, not both 0",
@@ -351,12 +394,6 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
     ThrowExpected("fit coefficient kc", "a positive finite value", std::to_string(kc));
   }
   CHECK_EQ(weights.size(), n);
-  // Nothing changed (a stage whose rejections are decided once): the factorisation is current.
-  if (impl_->factorized && ks == impl_->ks && kb == impl_->kb && kc == impl_->kc &&
-      weights == impl_->weights) {
-    return;
-  }
-  const Stopwatch stopwatch;
   std::vector<bool> anchored(impl_->num_components, false);
   for (int i = 0; i < n; ++i) {
     CHECK(weights[i] >= 0.0 && std::isfinite(weights[i])) << "weight " << i << " = " << weights[i];
@@ -390,6 +427,19 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
   impl_->kc = kc;
   impl_->weights = weights;
   impl_->factorized = false;
+}
+
+void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights) {
+  const int n = num_vertices();
+  CHECK_EQ(weights.size(), n);
+  // Nothing changed (a stage whose rejections are decided once): the factorisation is current.
+  if (impl_->factorized && impl_->preconditioned_steps == 0 && ks == impl_->ks && kb == impl_->kb &&
+      kc == impl_->kc && weights == impl_->weights) {
+    return;
+  }
+  const Stopwatch stopwatch;
+  SetMatrix(ks, kb, kc, weights);
+  impl_->preconditioned_steps = 0;
 
   bool definite = true;
   switch (options_.linear_solver) {
@@ -464,6 +514,14 @@ Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
                                          : Eigen::RowVectorXd::Zero(targets.cols());
   }
   impl_->last_cg_iterations = 0;
+  if (impl_->preconditioned_steps > 0) {
+    CHECK(initial_guess != nullptr && initial_guess->rows() == n &&
+          initial_guess->cols() == targets.cols())
+        << "Solve() on a kept factor needs an initial guess";
+    Eigen::MatrixXd solution = PreconditionedSteps(rhs, *initial_guess);
+    impl_->solve_seconds += stopwatch.Seconds();
+    return solution;
+  }
   switch (options_.linear_solver) {
     case ShellLinearSolver::kCholmodSupernodal: {
       Eigen::MatrixXd solution = impl_->cholmod.Solve(rhs);
@@ -493,6 +551,39 @@ Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
   }
   impl_->solve_seconds += stopwatch.Seconds();
   return solution;
+}
+
+Eigen::MatrixXd ShellSystem::PreconditionedSteps(const Eigen::MatrixXd& rhs,
+                                                 const Eigen::MatrixXd& guess) const {
+  // Preconditioned conjugate gradients, one independent run per column, all columns sharing
+  // each multiply by K and each solve with the kept factor F.
+  const SparseMatrix& K = impl_->matrix;
+  const int columns = static_cast<int>(rhs.cols());
+  Eigen::MatrixXd x = guess;
+  Eigen::MatrixXd r = rhs - K * x;
+  Eigen::MatrixXd z = impl_->cholmod.Solve(r);
+  Eigen::MatrixXd p = z;
+  Eigen::VectorXd rz(columns);
+  for (int c = 0; c < columns; ++c) rz[c] = r.col(c).dot(z.col(c));
+  for (int step = 0; step < impl_->preconditioned_steps; ++step) {
+    const Eigen::MatrixXd Kp = K * p;
+    for (int c = 0; c < columns; ++c) {
+      const double curvature = p.col(c).dot(Kp.col(c));
+      if (!(curvature > 0.0)) continue;  // This column is solved (p = 0).
+      const double alpha = rz[c] / curvature;
+      x.col(c) += alpha * p.col(c);
+      r.col(c) -= alpha * Kp.col(c);
+    }
+    if (step + 1 == impl_->preconditioned_steps) break;
+    z = impl_->cholmod.Solve(r);
+    for (int c = 0; c < columns; ++c) {
+      const double rz_next = r.col(c).dot(z.col(c));
+      p.col(c) = z.col(c) + (rz[c] > 0.0 ? rz_next / rz[c] : 0.0) * p.col(c);
+      rz[c] = rz_next;
+    }
+  }
+  impl_->last_cg_iterations = impl_->preconditioned_steps * columns;
+  return x;
 }
 
 ShellSystem::EnergyTerms ShellSystem::Energy(const Eigen::MatrixXd& d,

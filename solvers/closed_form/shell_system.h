@@ -23,6 +23,17 @@
 // updates/downdates, exact and ~30x cheaper than refactorising. Each Solve() handles all k
 // right-hand-side columns with one factorisation.
 //
+// Precondition() is Factorize() for a caller that tolerates an inexact solve: with coefficients
+// near the factor's (within FactorReuse::max_ratio) it keeps the factor F of the old matrix and
+// Solve() runs a few conjugate-gradient steps on the new K, preconditioned by F, from the
+// caller's guess. Why this is enough for the shell fit: its closest-point iteration is a fixed
+// point map d -> G(d), and a CG step started at a d that already solves K d = b stays there, so
+// the inexact map has the same fixed points; each step lowers E (CG minimises the quadratic
+// energy over a growing Krylov space), so the fit's energy test still holds. F^-1 K's spectrum
+// stays in [1/r^2, r^2] for a coefficient ratio r (K's shell part scales with ks^2, kb^2, ks kb),
+// so two steps per iteration go far. On the ICT template a factorisation costs ~150 ms and a CG
+// step ~7 ms (a multiply by K and two triangular solves, three columns).
+//
 // Normalised unit (why ks, kb, kc mean the same for any scan unit and template resolution):
 // the operators are dimensionless. C is scale invariant. The mass M, and so L = M^-1 C, comes in
 // one of two normalisations (ShellNormalization):
@@ -136,6 +147,21 @@ struct ShellSystemOptions {
   void Check() const;
 };
 
+// When ShellSystem::Precondition() keeps the factor of other coefficients (see the file comment).
+struct FactorReuse {
+  // Keep the factor while each of ks, kb and kc is within this factor of the factor's (a ratio,
+  // >= 1). Default 1: refactorise at every change of coefficients (exact solves). 8 is the
+  // measured choice for the default schedule (ks 50 -> 1 and kb 20 -> 1 in five stages, 2.66x
+  // and 2.11x per stage), which then factorises at stages 0 and 3 only.
+  double max_ratio = 1.0;
+  // Conjugate-gradient steps per Solve() on a kept factor, >= 1. Default 2 (3 was no more
+  // accurate on bench-fit's sets, and costs a step more per iteration).
+  int cg_steps = 2;
+
+  // Throws InputError naming the field when a value is out of range.
+  void Check() const;
+};
+
 class ShellSystem {
  public:
   // `operators` from ComputeShellOperators on the rest shape. Forms the fixed products and their
@@ -151,10 +177,18 @@ class ShellSystem {
   // positive definite, which happens when some connected part of the template has no vertex with a
   // positive weight.
   void Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights);
+  // Factorize(), except that with CHOLMOD, when a factor exists and the coefficients differ from
+  // its own by at most reuse.max_ratio (each of ks, kb, kc), K takes the new coefficients and
+  // weights and the factor stays, to precondition reuse.cg_steps conjugate-gradient steps in
+  // every Solve() until the next Factorize() or Precondition() (see the file comment). Returns
+  // whether it kept an older factor. The same throws as Factorize().
+  bool Precondition(double ks, double kb, double kc, const Eigen::VectorXd& weights,
+                    const FactorReuse& reuse);
 
   // Minimiser of E for the current factorisation. targets: #V by k (rows of zero weight are
-  // ignored), caller's units. initial_guess (#V by k, may be null) only seeds conjugate
-  // gradients. Returns #V by k.
+  // ignored), caller's units. initial_guess (#V by k; may be null except after a Precondition()
+  // that kept a factor) seeds conjugate gradients. Returns #V by k; after a Precondition() that
+  // kept a factor, the guess improved by its CG steps.
   Eigen::MatrixXd Solve(const Eigen::MatrixXd& targets,
                         const Eigen::MatrixXd* initial_guess = nullptr) const;
 
@@ -172,8 +206,9 @@ class ShellSystem {
 
   // Conjugate-gradient iterations of the last Solve() (sum over columns); 0 for factorisations.
   int last_cg_iterations() const;
-  // Numeric factorisations and low-rank updates done so far.
+  // Numeric factorisations, low-rank updates and Precondition() calls that kept a factor so far.
   int num_factorizations() const;
+  int num_reuses() const;
   int num_updates() const;
   // Wall seconds spent so far in numeric factorisations (with refilling K's values), in low-rank
   // updates of the factor, and in Solve() (triangular solves, or CG iterations), for the
@@ -192,6 +227,12 @@ class ShellSystem {
   Eigen::SparseMatrix<double, Eigen::RowMajor> PaperOperator(double ks, double kb) const;
 
  private:
+  // K's values for these coefficients and weights (checked), without factorising.
+  void SetMatrix(double ks, double kb, double kc, const Eigen::VectorXd& weights);
+  // Solve() on a kept factor: preconditioned CG steps on K x = rhs from `guess`.
+  Eigen::MatrixXd PreconditionedSteps(const Eigen::MatrixXd& rhs,
+                                      const Eigen::MatrixXd& guess) const;
+
   struct Impl;
   ShellOperators operators_;
   ShellSystemOptions options_;

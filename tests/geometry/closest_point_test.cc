@@ -136,9 +136,10 @@ Points MixedQueries(const Mesh& mesh, int count, unsigned seed) {
   return queries;
 }
 
-void ExpectMatchesBruteForce(const Mesh& mesh, const Points& queries) {
+void ExpectMatchesBruteForce(const Mesh& mesh, const Points& queries,
+                             const std::vector<int>& hints = {}) {
   const SurfaceIndex index(mesh);
-  const std::vector<SurfacePoint> all = index.ClosestAll(queries);
+  const std::vector<SurfacePoint> all = index.ClosestAll(queries, hints);
   ASSERT_EQ(static_cast<int>(all.size()), queries.rows());
   int different_triangle = 0;
   for (int i = 0; i < queries.rows(); ++i) {
@@ -178,6 +179,23 @@ TEST(SurfaceIndex, ExactAtTinyAndHugeScales) {
     const Points scaled_queries = (s * queries).rowwise() + Eigen::RowVector3d(s * 10, -s * 5, s);
     ExpectMatchesBruteForce(scaled, scaled_queries);
   }
+}
+
+TEST(SurfaceIndex, HintsAnywhereLeaveTheAnswerExact) {
+  // A hint only bounds the search: far, near, absent or the answer itself, the result is the
+  // brute force's.
+  const Mesh mesh = UnequalScanMesh(7);
+  const Points queries = MixedQueries(mesh, 4000, 8);
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<int> any_triangle(-1, mesh.num_triangles() - 1);
+  std::vector<int> random_hints(queries.rows());
+  for (int& hint : random_hints) hint = any_triangle(rng);
+  ExpectMatchesBruteForce(mesh, queries, random_hints);
+  std::vector<int> answers(queries.rows());
+  for (int i = 0; i < queries.rows(); ++i) {
+    answers[i] = BruteForce(mesh, queries.row(i).transpose()).triangle;
+  }
+  ExpectMatchesBruteForce(mesh, queries, answers);
 }
 
 TEST(SurfaceIndex, ClosestAllEqualsClosest) {

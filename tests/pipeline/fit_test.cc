@@ -95,22 +95,31 @@ TEST(Fit, ResultScalesWithTheScanUnit) {
   const Mesh patch = CurvedPatch();
   Mesh scan = patch;
   scan.positions = Bumped(patch.positions, 2.0);
-  const FitResult unit = Fit(patch, scan, Sim3::Identity(), SmallFitOptions());
-  for (double s : {1e-3, 1e3}) {
-    Sim3 scaled_from_unit;
-    scaled_from_unit.scale = s;
-    Mesh scaled_scan = scan;
-    scaled_scan.positions = scan.positions * s;
-    const FitResult scaled = Fit(patch, scaled_scan, scaled_from_unit, SmallFitOptions());
-    // Every length option is relative to the template size, so the fit is the same up to the
-    // factor s; the closest-point searches and factorisations differ by rounding only.
-    // 1e-5: rounding (1e-16) amplified through 12 closest-point iterations stays below it (up to
-    // 1.3e-6 seen, where a pair at a rejection bound holds its vertex for the rest of a stage),
-    // while any unit mistake would be of order 1.
-    constexpr double kRelative = 1e-5;
-    EXPECT_LT((scaled.fitted.positions - s * unit.fitted.positions).cwiseAbs().maxCoeff(),
-              kRelative * s * 20.0)
-        << "scale " << s;
+  // Every length option is relative to the template size, so the fit is the same up to the
+  // factor s; the closest-point searches and factorisations differ by rounding only, and any unit
+  // mistake would be of order 1. Solving exactly, rounding (1e-16) amplified through 12
+  // closest-point iterations stays below 1e-5 (up to 1.3e-6 seen, where a pair at a rejection
+  // bound holds its vertex for the rest of a stage). With kept factors, the CG
+  // steps bring consecutive energies within rounding of each other, and which way Anderson's
+  // energy test then falls differs between units: up to 5e-5 seen, so 1e-4.
+  struct Case {
+    double max_ratio;
+    double relative;
+  };
+  for (const Case c : {Case{1.0, 1e-5}, Case{8.0, 1e-4}}) {
+    ShellFitOptions options = SmallFitOptions();
+    options.factor_reuse.max_ratio = c.max_ratio;
+    const FitResult unit = Fit(patch, scan, Sim3::Identity(), options);
+    for (double s : {1e-3, 1e3}) {
+      Sim3 scaled_from_unit;
+      scaled_from_unit.scale = s;
+      Mesh scaled_scan = scan;
+      scaled_scan.positions = scan.positions * s;
+      const FitResult scaled = Fit(patch, scaled_scan, scaled_from_unit, options);
+      EXPECT_LT((scaled.fitted.positions - s * unit.fitted.positions).cwiseAbs().maxCoeff(),
+                c.relative * s * 20.0)
+          << "scale " << s << ", factor reuse ratio " << c.max_ratio;
+    }
   }
 }
 
@@ -251,6 +260,32 @@ TEST(Fit, StageRejectionsReuseOneFactorisationPerStage) {
   EXPECT_EQ(ParseRejectionRefresh("stage", "--fit_rejection_refresh"),
             RejectionRefresh::kEveryStage);
   EXPECT_THROW(ParseRejectionRefresh("always", "--fit_rejection_refresh"), InputError);
+}
+
+// The default schedule (ks 50 -> 1 in five stages) with kept factors at ratio 8: stages 0 and 3
+// factorise, 1, 2 and 4 take CG steps on the factor before them, and the fit is as good as the
+// exact one.
+TEST(Fit, KeptFactorsFactoriseTwiceAndReachTheExactFit) {
+  const Mesh patch = CurvedPatch();
+  Mesh scan = patch;
+  scan.positions = Bumped(patch.positions, 2.0);
+  ShellFitOptions options;
+  const FitResult exact = Fit(patch, scan, Sim3::Identity(), options);
+  options.factor_reuse.max_ratio = 8.0;
+  const FitResult kept = Fit(patch, scan, Sim3::Identity(), options);
+  EXPECT_EQ(exact.shell_system->num_factorizations(), options.schedule.stages);
+  EXPECT_EQ(exact.shell_system->num_reuses(), 0);
+  EXPECT_EQ(kept.shell_system->num_factorizations(), 2);
+  EXPECT_GE(kept.shell_system->num_reuses(), 3);
+  // The scan is the template moved vertex by vertex, so each vertex has a true place. The two
+  // iterations share their fixed points but need not end at the same one (0.055 apart at most
+  // here, of a 2-unit bump): what must hold is that the kept factors fit as well (measured: mean
+  // vertex error 0.201 against 0.215, RMS to the scan 0.01433 against 0.01428).
+  const auto error = [&](const FitResult& fit) {
+    return (fit.fitted.positions - scan.positions).rowwise().norm().mean();
+  };
+  EXPECT_LT(error(kept), 1.1 * error(exact)) << "exact " << error(exact);
+  EXPECT_LT(kept.rms, 1.1 * exact.rms) << "exact " << exact.rms;
 }
 
 // A landmark pulls its vertex toward a target off the scan: with a heavy weight the vertex

@@ -84,17 +84,18 @@ double Pairs::AcceptedRms() const {
 
 Pairs FindPairs(const Points& query_points, const Points& query_normals,
                 const std::vector<bool>& query_on_boundary, const SurfaceIndex& scan,
-                const PairOptions& options) {
+                const PairOptions& options, const std::vector<int>& hints) {
   options.Check();
   const int n = static_cast<int>(query_points.rows());
   CHECK(query_normals.rows() == 0 || query_normals.rows() == n);
   CHECK(query_on_boundary.empty() || static_cast<int>(query_on_boundary.size()) == n);
 
-  const std::vector<SurfacePoint> closest = scan.ClosestAll(query_points);
+  const std::vector<SurfacePoint> closest = scan.ClosestAll(query_points, hints);
   Pairs pairs;
   pairs.target.resize(n, 3);
   pairs.target_normal.resize(n, 3);
   pairs.distance.resize(n);
+  pairs.triangle.resize(n);
   pairs.weight = Eigen::VectorXd::Ones(n);
   pairs.status.assign(n, PairStatus::kAccepted);
 
@@ -109,6 +110,7 @@ Pairs FindPairs(const Points& query_points, const Points& query_normals,
     pairs.target.row(i) = c.point.transpose();
     pairs.target_normal.row(i) = c.normal.transpose();
     pairs.distance(i) = c.distance;
+    pairs.triangle[i] = c.triangle;
     if (options.reject_template_boundary && !query_on_boundary.empty() && query_on_boundary[i]) {
       reject(i, PairStatus::kTemplateBoundary);
     } else if (options.reject_scan_boundary && c.on_boundary) {

@@ -53,6 +53,7 @@ struct Pairs {
   Points target;                    // #Q by 3: closest point c_i on the scan surface.
   Points target_normal;             // #Q by 3: unit scan normal at c_i.
   Eigen::VectorXd distance;         // #Q: |q_i - c_i|.
+  std::vector<int> triangle;        // #Q: the scan triangle c_i lies on.
   Eigen::VectorXd weight;           // #Q: 1 accepted, 0 rejected.
   std::vector<PairStatus> status;   // #Q.
 
@@ -64,9 +65,11 @@ struct Pairs {
 
 // Pairs every row of `query_points` with its closest point on `scan`. `query_normals` (#Q by 3,
 // unit) may be empty, which disables the normal test; `query_on_boundary` (#Q) may be empty,
-// which disables the template-boundary test.
+// which disables the template-boundary test. `hints` (empty, or a scan triangle or -1 per
+// query; e.g. the `triangle` of pairs found before the queries moved a little) only speed the
+// search up (SurfaceIndex::Closest).
 Pairs FindPairs(const Points& query_points, const Points& query_normals,
                 const std::vector<bool>& query_on_boundary, const SurfaceIndex& scan,
-                const PairOptions& options);
+                const PairOptions& options, const std::vector<int>& hints = {});
 
 }  // namespace facefit

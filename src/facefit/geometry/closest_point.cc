@@ -83,8 +83,14 @@ void BoundingSphere(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Ei
 // tested exactly, and worstDist() shrinks as the best distance does.
 class ClosestTriangleSearch {
  public:
-  ClosestTriangleSearch(const Eigen::Vector3d& query, double best_squared)
-      : query_(query), best_squared_(best_squared) {}
+  explicit ClosestTriangleSearch(const Eigen::Vector3d& query) : query_(query) {}
+
+  // Starts from triangle f (mesh index) with corners a, b, c as the best so far: its distance
+  // bounds the search from the start, and the search still finds any closer triangle.
+  void Seed(int f, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+    best_squared_ = ClosestPointOnTriangle(query_, a, b, c, &best_point_, &best_barycentric_);
+    best_triangle_ = f;
+  }
 
   void SetLevel(const Level* level) {
     level_ = level;
@@ -134,7 +140,7 @@ class ClosestTriangleSearch {
 
   const Eigen::Vector3d query_;
   const Level* level_ = nullptr;
-  double best_squared_;
+  double best_squared_ = std::numeric_limits<double>::infinity();
   double worst_ = std::numeric_limits<double>::infinity();
   int best_triangle_ = -1;
   Eigen::Vector3d best_point_ = Eigen::Vector3d::Zero();
@@ -341,8 +347,15 @@ SurfaceIndex::~SurfaceIndex() = default;
 SurfaceIndex::SurfaceIndex(SurfaceIndex&&) noexcept = default;
 SurfaceIndex& SurfaceIndex::operator=(SurfaceIndex&&) noexcept = default;
 
-SurfacePoint SurfaceIndex::Closest(const Eigen::Vector3d& query) const {
-  ClosestTriangleSearch search(query, std::numeric_limits<double>::infinity());
+SurfacePoint SurfaceIndex::Closest(const Eigen::Vector3d& query, int hint) const {
+  ClosestTriangleSearch search(query);
+  if (hint >= 0) {
+    CHECK_LT(hint, impl_->triangles.rows()) << "closest-point hint is not a triangle";
+    const auto corner = [&](int k) -> Eigen::Vector3d {
+      return impl_->positions.row(impl_->triangles(hint, k)).transpose();
+    };
+    search.Seed(hint, corner(0), corner(1), corner(2));
+  }
   const nanoflann::SearchParams params(0, 0.0f, false);
   for (const Level& level : impl_->levels) {
     if (!search.LevelCanImprove(level)) continue;
@@ -352,11 +365,16 @@ SurfacePoint SurfaceIndex::Closest(const Eigen::Vector3d& query) const {
   return impl_->Finish(query, search);
 }
 
-std::vector<SurfacePoint> SurfaceIndex::ClosestAll(const Points& queries) const {
+std::vector<SurfacePoint> SurfaceIndex::ClosestAll(const Points& queries,
+                                                   const std::vector<int>& hints) const {
+  CHECK(hints.empty() || hints.size() == static_cast<size_t>(queries.rows()));
   std::vector<SurfacePoint> results(queries.rows());
   const std::vector<int> order = SpatialOrder(queries);
   ParallelChunks(static_cast<int>(queries.rows()), kMinQueriesPerThread, [&](int begin, int end) {
-    for (int k = begin; k < end; ++k) results[order[k]] = Closest(queries.row(order[k]).transpose());
+    for (int k = begin; k < end; ++k) {
+      const int q = order[k];
+      results[q] = Closest(queries.row(q).transpose(), hints.empty() ? -1 : hints[q]);
+    }
   });
   return results;
 }

@@ -56,10 +56,14 @@ class SurfaceIndex {
   SurfaceIndex& operator=(SurfaceIndex&&) noexcept;
 
   // Exact: the same distance as a brute-force search over every triangle. `query` must be finite.
-  // No allocation per query.
-  SurfacePoint Closest(const Eigen::Vector3d& query) const;
-  // Closest() for every row of `queries` (#Q by 3), spread over all cores. Size #Q.
-  std::vector<SurfacePoint> ClosestAll(const Points& queries) const;
+  // No allocation per query. `hint` (a triangle index, or -1 for none) only makes the search
+  // faster when it is near the answer, such as the query's closest triangle before it moved a
+  // little: its distance bounds the search from the start. A tie with the hint keeps the hint.
+  SurfacePoint Closest(const Eigen::Vector3d& query, int hint = -1) const;
+  // Closest() for every row of `queries` (#Q by 3), spread over all cores. Size #Q. `hints`:
+  // empty, or one triangle (or -1) per query.
+  std::vector<SurfacePoint> ClosestAll(const Points& queries,
+                                       const std::vector<int>& hints = {}) const;
 
   // Nearest vertex only (no surface projection), over all vertices (referenced or not); sets
   // *squared_distance when given.

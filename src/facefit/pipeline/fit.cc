@@ -49,6 +49,7 @@ RejectionRefresh ParseRejectionRefresh(const std::string& name, const std::strin
 
 void ShellFitOptions::Check() const {
   shell.Check();
+  factor_reuse.Check();
   schedule.Check();
   ceres.Check();
   if (!(max_normal_angle_deg > 0.0 && max_normal_angle_deg <= 180.0)) {
@@ -164,7 +165,8 @@ FitResult FitSession::Fit(const Mesh& scan, const Points* initial_positions) {
   return result;
 }
 
-Pairs FitSession::FindPairs(const SurfaceIndex& scan_index, const Points& displacements) const {
+Pairs FitSession::FindPairs(const SurfaceIndex& scan_index, const Points& displacements,
+                            const std::vector<int>& hints) const {
   PairOptions pair_options;
   pair_options.max_normal_angle_deg = options_.max_normal_angle_deg;
   pair_options.reject_scan_boundary = options_.reject_scan_boundary;
@@ -173,7 +175,7 @@ Pairs FitSession::FindPairs(const SurfaceIndex& scan_index, const Points& displa
   pair_options.max_distance_median_multiple = options_.max_distance_median_multiple;
   const Points positions = aligned_.positions + displacements;
   return facefit::FindPairs(positions, VertexNormals(positions, aligned_.triangles),
-                            template_boundary_, scan_index, pair_options);
+                            template_boundary_, scan_index, pair_options, hints);
 }
 
 FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positions) {
@@ -211,9 +213,12 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
   const double update_start = system_->update_seconds();
   const double solve_start = system_->solve_seconds();
 
+  // Each iteration moves the vertices a little: the last pairs' triangles seed the search.
+  std::vector<int> hints;
   auto find_pairs = [&](const Points& displacements) {
     const Stopwatch pair_stopwatch;
-    Pairs pairs = FindPairs(scan, displacements);
+    Pairs pairs = FindPairs(scan, displacements, hints);
+    hints = pairs.triangle;
     result.pair_seconds += pair_stopwatch.Seconds();
     return pairs;
   };
@@ -300,9 +305,10 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
       // image = G(d): the minimiser for the pairs found from d, warm-started at d.
       Points image = d;
       if (closed_form) {
-        const IrlsOutcome outcome = SolveShellIrls(
-            system_.get(), coefficients.ks, coefficients.kb, coefficients.kc, targets, weights,
-            loss.get(), options_.irls_iterations, options_.irls_tolerance * h, &image);
+        const IrlsOutcome outcome =
+            SolveShellIrls(system_.get(), coefficients.ks, coefficients.kb, coefficients.kc,
+                           targets, weights, loss.get(), options_.irls_iterations,
+                           options_.irls_tolerance * h, &image, &options_.factor_reuse);
         report.solver_iterations += outcome.solves;
       } else {
         ShellProblem problem(&image);

@@ -70,6 +70,12 @@ struct ShellFitOptions {
   ScheduleOptions schedule;
   // Who minimises each iteration's energy. Default kClosedForm.
   FitSolver solver = FitSolver::kClosedForm;
+  // Closed form without a loss: a stage keeps the last stage's factor as a preconditioner while
+  // the coefficients stay within max_ratio of it, with cg_steps CG steps per iteration instead of
+  // an exact solve (shell_system.h). Default max_ratio 1: every iteration solved exactly (the
+  // paper, the Ceres twin); 8 factorises twice in the default schedule's five stages (README:
+  // 19 % less fit time, ~1 % more error).
+  FactorReuse factor_reuse;
   // Ceres settings for solver == kCeres. Defaults as in shell_problem.h.
   CeresShellOptions ceres;
 
@@ -186,7 +192,8 @@ struct FitResult {
   double pair_seconds = 0.0;
   double solve_seconds = 0.0;
   // Closed form only, the parts of solve_seconds: numeric factorisations, low-rank factor
-  // updates, and triangular solves (0 with Ceres).
+  // updates, and triangular solves with the conjugate-gradient steps on a kept factor (0 with
+  // Ceres).
   double factorization_seconds = 0.0;
   double update_seconds = 0.0;
   double triangular_solve_seconds = 0.0;
@@ -226,8 +233,9 @@ class FitSession {
 
   // The pairs Fit() finds at rest + displacements (#V by 3, scan frame): closest points with
   // the options' rejection rules. Lets a caller solve Fit()'s first linear problem itself
-  // (facefit compare solves it with every backend).
-  Pairs FindPairs(const SurfaceIndex& scan_index, const Points& displacements) const;
+  // (facefit compare solves it with every backend). `hints`: see facefit::FindPairs.
+  Pairs FindPairs(const SurfaceIndex& scan_index, const Points& displacements,
+                  const std::vector<int>& hints = {}) const;
 
   // The template in the scan's frame (the rest shape).
   const Mesh& aligned_template() const { return aligned_; }

@@ -9,7 +9,7 @@ namespace facefit {
 IrlsOutcome SolveShellIrls(ShellSystem* system, double ks, double kb, double kc,
                            const Points& targets, const Eigen::VectorXd& weights,
                            const ceres::LossFunction* loss, int max_solves, double tolerance,
-                           Points* displacements) {
+                           Points* displacements, const FactorReuse* reuse) {
   CHECK(system != nullptr && displacements != nullptr);
   CHECK_GE(max_solves, 1);
   const int n = static_cast<int>(weights.size());
@@ -27,7 +27,11 @@ IrlsOutcome SolveShellIrls(ShellSystem* system, double ks, double kb, double kc,
         }
       }
     }
-    system->Factorize(ks, kb, kc, solve_weights);
+    if (loss == nullptr && reuse != nullptr) {
+      system->Precondition(ks, kb, kc, solve_weights, *reuse);
+    } else {
+      system->Factorize(ks, kb, kc, solve_weights);
+    }
     const Eigen::MatrixXd guess = *displacements;
     const Points next = system->Solve(target_matrix, &guess);
     outcome.last_change = (next - *displacements).rowwise().norm().maxCoeff();

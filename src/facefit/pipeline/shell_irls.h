@@ -33,11 +33,13 @@ struct IrlsOutcome {
 // squares, else a loss whose scale is a distance in the caller's units (not owned).
 // *displacements (#V by 3) holds the start on entry and the result on return. Stops after
 // max_solves solves (>= 1) or when a solve changes no displacement by more than `tolerance`
-// (caller's units, >= 0).
+// (caller's units, >= 0). `reuse` (may be null) lets a solve without a loss keep an older
+// factor (ShellSystem::Precondition): the result is then the start improved by CG steps, not
+// the exact minimiser. A loss always solves exactly (its reweighting stops on the change).
 IrlsOutcome SolveShellIrls(ShellSystem* system, double ks, double kb, double kc,
                            const Points& targets, const Eigen::VectorXd& weights,
                            const ceres::LossFunction* loss, int max_solves, double tolerance,
-                           Points* displacements);
+                           Points* displacements, const FactorReuse* reuse = nullptr);
 
 // kc sum_i w_i rho(|d_i - t_i|^2) (rho(s) = s when loss is null): the data term E minimises.
 double RobustFitEnergy(const Points& displacements, const Points& targets,

@@ -141,6 +141,81 @@ TEST_P(ShellSystemTest, LowRankUpdateOfTheFactorEqualsARefactorisation) {
   EXPECT_LT((updated.Solve(t) - expected).norm(), kUpdateTolerance * expected.norm());
 }
 
+TEST_P(ShellSystemTest, FactorisationsAndUpdatesInAnyOrderMatchAFreshSystem) {
+  // CHOLMOD refactorises in place and updates a copy of the factor: every step must leave the
+  // factor of exactly the current matrix, whatever came before it.
+  const Mesh mesh = BumpyGrid(12, 6.0);
+  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.4);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  ShellSystem reused(ops, options);
+  Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 11);
+  struct Step {
+    double ks, kb;
+    std::vector<int> flipped;  // Weights w_i -> 1 - w_i before the step.
+  };
+  const Step steps[] = {{8.0, 3.0, {}},         {8.0, 3.0, {5, 9}},  {8.0, 3.0, {20}},
+                        {2.0, 1.0, {}},         {2.0, 1.0, {7, 70}}, {2.0, 1.0, {}},
+                        {20.0, 4.0, {1, 2, 3}}, {20.0, 4.0, {}}};
+  // Updates and downdates agree with a fresh factor to ~1e-13 (see the test above); in-place
+  // refactorisation only reorders sums.
+  constexpr double kTolerance = 1e-10;
+  for (const Step& step : steps) {
+    for (const int i : step.flipped) w[i] = 1.0 - w[i];
+    reused.Factorize(step.ks, step.kb, 2.0, w);
+    ShellSystem fresh(ops, options);
+    fresh.Factorize(step.ks, step.kb, 2.0, w);
+    const Eigen::MatrixXd expected = fresh.Solve(t);
+    EXPECT_LT((reused.Solve(t) - expected).norm(), kTolerance * expected.norm())
+        << "ks " << step.ks << ", " << step.flipped.size() << " flipped weights";
+  }
+  EXPECT_EQ(reused.num_factorizations(), 3);
+  EXPECT_EQ(reused.num_updates(), 3);
+}
+
+TEST_P(ShellSystemTest, AKeptFactorPreconditionsConjugateGradientsTowardTheNewMinimiser) {
+  const Mesh mesh = BumpyGrid(12, 6.0);
+  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.4);
+  const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 13);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  ShellSystem fresh(ops, options);
+  fresh.Factorize(6.0, 3.0, 2.0, w);
+  const Eigen::MatrixXd exact = fresh.Solve(t);
+
+  ShellSystem kept(ops, options);
+  kept.Factorize(16.0, 6.0, 2.0, w);  // A ratio of 2.7 and 2 from the coefficients solved.
+  FactorReuse reuse;
+  reuse.max_ratio = 8.0;
+  const Eigen::MatrixXd start = Eigen::MatrixXd::Zero(mesh.num_vertices(), 3);
+  double last_error = (start - exact).norm();
+  for (const int steps : {1, 2, 4, 8}) {
+    reuse.cg_steps = steps;
+    EXPECT_TRUE(kept.Precondition(6.0, 3.0, 2.0, w, reuse));
+    const Eigen::MatrixXd x = kept.Solve(t, &start);
+    const double error = (x - exact).norm();
+    EXPECT_LT(error, 0.5 * last_error) << steps << " steps";  // Measured: 0.1-0.3 per doubling.
+    last_error = error;
+    // CG lowers the energy, whose minimiser is `exact`.
+    EXPECT_LE(kept.Energy(x, t).total(), kept.Energy(start, t).total());
+  }
+  EXPECT_LT(last_error, 1e-3 * exact.norm());
+  // A guess that already solves the new system is a fixed point of the steps.
+  EXPECT_LT((kept.Solve(t, &exact) - exact).norm(), 1e-9 * exact.norm());
+  EXPECT_EQ(kept.num_factorizations(), 1);
+  EXPECT_EQ(kept.num_reuses(), 1);  // The same coefficients and weights each time.
+  // Far coefficients refactorise; Factorize() restores exact solves.
+  EXPECT_FALSE(kept.Precondition(0.5, 0.2, 2.0, w, reuse));
+  EXPECT_EQ(kept.num_factorizations(), 2);
+  kept.Precondition(6.0, 3.0, 2.0, w, reuse);
+  kept.Factorize(6.0, 3.0, 2.0, w);
+  EXPECT_LT((kept.Solve(t) - exact).norm(), 1e-10 * exact.norm());
+  reuse.max_ratio = 0.5;
+  EXPECT_THROW(kept.Precondition(6.0, 3.0, 2.0, w, reuse), InputError);
+}
+
 TEST_P(ShellSystemTest, FactorizingUnchangedInputsAgainDoesNothing) {
   const Mesh mesh = BumpyGrid(10, 8.0);
   ShellSystemOptions options;
