@@ -53,14 +53,7 @@ Sim3 Similarity(double scale, double angle_deg, const Eigen::Vector3d& axis,
 }
 
 // The synthetic face model at 3000 vertices, for the scans of the tests below (built once).
-const FaceModel& FaceModel3000() {
-  static const FaceModel model([] {
-    TemplateOptions options;
-    options.target_vertices = 3000;
-    return options;
-  }());
-  return model;
-}
+const FaceModel& FaceModel3000() { return testing::FaceModelOf<3000>(); }
 
 // Scan cases from a quarter of the FRGC image (fast), everything else the defaults.
 CaseOptions QuarterFrgcScanner() {

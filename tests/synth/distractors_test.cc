@@ -7,18 +7,12 @@
 #include "facefit/synth/face_model.h"
 #include "facefit/util/errors.h"
 #include "support/expect_input_error.h"
+#include "support/face_template.h"
 
 namespace facefit {
 namespace {
 
-const FaceModel& Model() {
-  static const FaceModel model([] {
-    TemplateOptions options;
-    options.target_vertices = 2000;
-    return options;
-  }());
-  return model;
-}
+const FaceModel& Model() { return testing::FaceModelOf<2000>(); }
 
 TEST(MeasureFace, FindsTheTemplateSizeAndOutline) {
   const FaceMeasures measures = MeasureFace(Model().template_mesh());

@@ -10,21 +10,14 @@
 #include "facefit/mesh/normals.h"
 #include "facefit/mesh/topology.h"
 #include "facefit/util/errors.h"
-#include "support/test_data.h"
 #include "support/expect_input_error.h"
+#include "support/face_template.h"
+#include "support/test_data.h"
 
 namespace facefit {
 namespace {
 
-// One model per test binary: building it takes a fraction of a second.
-const FaceModel& Model() {
-  static const FaceModel model([] {
-    TemplateOptions options;
-    options.target_vertices = 4000;
-    return options;
-  }());
-  return model;
-}
+const FaceModel& Model() { return testing::FaceModelOf<4000>(); }
 
 double MinCornerAngleDeg(const Points& positions, const Triangles& triangles) {
   double smallest = 180.0;

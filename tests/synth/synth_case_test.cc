@@ -14,8 +14,9 @@
 #include "facefit/io/read_mesh.h"
 #include "facefit/io/transform_json.h"
 #include "facefit/util/errors.h"
-#include "support/test_data.h"
 #include "support/expect_input_error.h"
+#include "support/face_template.h"
+#include "support/test_data.h"
 
 namespace facefit {
 namespace {
@@ -26,14 +27,7 @@ namespace fs = std::filesystem;
 // about 1000 mm from the camera (1e-16 relative per operation, a few hundred operations).
 constexpr double kOnSurfaceRelative = 1e-10;
 
-const FaceModel& Model() {
-  static const FaceModel model([] {
-    TemplateOptions options;
-    options.target_vertices = 2000;
-    return options;
-  }());
-  return model;
-}
+const FaceModel& Model() { return testing::FaceModelOf<2000>(); }
 
 // A 120 x 160 scanner with the default field of view (fast), exact depths.
 CaseOptions SmallCase() {
