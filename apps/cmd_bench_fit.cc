@@ -22,9 +22,10 @@
 //             landmarks of landmarks68.txt. The summary adds the pose penalty: the mean error
 //             from SICP's pose minus that from the exact pose, per case.
 //   speed     Align + fit of a ~100k-point scan with the 9.4k-vertex ICT template, closed form
-//             and Ceres, time per stage, per iteration split into pairs, numeric factorisation,
-//             factor updates, triangular solves and the rest, and peak memory (scripts/bench.sh
-//             fits how each part grows with scan and template size).
+//             with exact solves (the baseline), with kept factors (the default) and Ceres (its
+//             solves are exact too), time per stage, per iteration split into pairs, numeric
+//             factorisation, factor updates, triangular solves and the rest, and peak memory
+//             (scripts/bench.sh fits how each part grows with scan and template size).
 // The "exact" pose of the mesh sets is the case's true scan_from_face composed with the
 // least-squares similarity from the template to the true face over all (corresponding) vertices.
 // Errors are in millimetres (every case is scanned in mm) and as a percentage of the face width.
@@ -543,8 +544,9 @@ IterationSplit SplitOf(const FitResult& fit) {
   return split;
 }
 
-// Align + fit of the ICT template on a ~100k-point scan: closed form vs Ceres, and the closed
-// form with kept factors (ShellFitOptions::factor_reuse at ratio 8) when the flags solve exactly.
+// Align + fit of the ICT template on a ~100k-point scan: the closed form solving every iteration
+// exactly (the baseline), with the flags' kept factors (ShellFitOptions::factor_reuse; ratio 8
+// when the flags solve exactly), and Ceres.
 nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_options,
                         const std::vector<std::string>& solvers) {
   std::vector<BenchCase> cases = IctCases(1);
@@ -559,9 +561,10 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
   };
   std::vector<Run> runs;
   for (const std::string& solver : solvers) {
-    runs.push_back({solver, base.factor_reuse.max_ratio});
-    if (solver == "closed_form" && base.factor_reuse.max_ratio == 1.0) {
-      runs.push_back({"kept_factor", 8.0});
+    runs.push_back({solver, 1.0});
+    if (solver == "closed_form") {
+      runs.push_back(
+          {"kept_factor", base.factor_reuse.max_ratio > 1.0 ? base.factor_reuse.max_ratio : 8.0});
     }
   }
   // A first fit warms the allocator's pages, so that no timed row pays the process's first page

@@ -33,15 +33,15 @@ DEFINE_double(ks_end, 1.0, "Stretch coefficient of the last stage (> 0, <= --ks_
 DEFINE_double(kb_end, 1.0, "Bend coefficient of the last stage (>= 0, <= --kb_start).");
 DEFINE_int32(stages, 5,
              "Annealing stages (1..1000); ks and kb decrease geometrically from start to end.");
-DEFINE_int32(iterations_per_stage, 5,
+DEFINE_int32(iterations_per_stage, 8,
              "Fit iterations per stage (1..1000): closest points re-found, then one solve.");
-DEFINE_double(fit_factor_reuse_ratio, 1.0,
+DEFINE_double(fit_factor_reuse_ratio, 8.0,
               "Closed form without a loss: a stage whose ks, kb and kc are all within this ratio "
               "of the last factorised stage's keeps that factor as the preconditioner of "
               "--fit_factor_reuse_cg_steps conjugate-gradient steps per iteration instead of "
-              "refactorising (>= 1; 1, the default, refactorises at every stage and solves "
-              "exactly, as the paper and the Ceres twin do; 8 factorises twice in the default "
-              "schedule).");
+              "refactorising (>= 1; the default 8 factorises twice in the default schedule; 1 "
+              "refactorises at every stage and solves exactly, as the paper and the Ceres twin "
+              "do).");
 DEFINE_int32(fit_factor_reuse_cg_steps, 2,
              "Conjugate-gradient steps per fit iteration on a kept factor (>= 1); see "
              "--fit_factor_reuse_ratio.");

@@ -50,8 +50,9 @@ RunSummary WriteRunWithReport(const std::string& run_dir, const Mesh& template_m
 nlohmann::json VerdictJson(const Mesh& template_mesh, const AlignResult& align,
                            const FitResult& fit, bool print) {
   const VerdictOptions options;
-  const FitVerdict verdict = JudgeFit(template_mesh, MakeVerdictTemplate(template_mesh, options),
-                                      align.scan_from_template, fit, align.warning, options);
+  const FitVerdict verdict =
+      JudgeFit(template_mesh, MakeVerdictTemplate(template_mesh, options, &align.template_mirror),
+               align.scan_from_template, fit, align.warning, options);
   if (print) {
     std::string reasons;
     for (const std::string& reason : verdict.reasons) reasons += (reasons.empty() ? ": " : "; ") + reason;

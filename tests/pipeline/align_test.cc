@@ -195,7 +195,7 @@ TEST(Align, MirrorStepPutsTheTemplatesPlaneOnTheFaces) {
   options.max_iterations = 1;  // The plain SICP barely moves: the mirror step does the work.
   options.mirror_min_turn_deg = 0.0;
   const AlignResult result = Align(tmpl, scan, options, &turned);
-  EXPECT_GT(result.template_mirror_accepted, 0.9);
+  EXPECT_GT(result.template_mirror.accepted_fraction, 0.9);
   EXPECT_GT(result.scan_mirror_accepted, 0.9);
   const Eigen::Vector3d estimated = result.scan_from_template.rotation * Eigen::Vector3d::UnitX();
   const Eigen::Vector3d expected = truth.rotation * Eigen::Vector3d::UnitX();
@@ -203,7 +203,7 @@ TEST(Align, MirrorStepPutsTheTemplatesPlaneOnTheFaces) {
   EXPECT_LT(RotationAngleDeg(result.scan_from_template.rotation, truth.rotation), 0.1);
   options.mirror = false;
   const AlignResult without = Align(tmpl, scan, options, &turned);
-  EXPECT_EQ(without.template_mirror_accepted, 0.0);
+  EXPECT_EQ(without.template_mirror.accepted_fraction, 0.0);
   EXPECT_EQ(without.scan_mirror_accepted, 0.0);
 }
 

@@ -231,6 +231,7 @@ TEST(Fit, StageRejectionsReuseOneFactorisationPerStage) {
   }
   ShellFitOptions options = SmallFitOptions();
   options.max_distance = 0.5;
+  options.factor_reuse.max_ratio = 1.0;  // Exact solves: every stage factorises once.
   for (const FitSolver solver : {FitSolver::kClosedForm, FitSolver::kCeres}) {
     options.solver = solver;
     options.rejection_refresh = RejectionRefresh::kEveryIteration;
@@ -262,25 +263,26 @@ TEST(Fit, StageRejectionsReuseOneFactorisationPerStage) {
   EXPECT_THROW(ParseRejectionRefresh("always", "--fit_rejection_refresh"), InputError);
 }
 
-// The default schedule (ks 50 -> 1 in five stages) with kept factors at ratio 8: stages 0 and 3
+// The default schedule (ks 50 -> 1 in five stages) keeps factors at ratio 8: stages 0 and 3
 // factorise, 1, 2 and 4 take CG steps on the factor before them, and the fit is as good as the
-// exact one.
+// exact one (ratio 1).
 TEST(Fit, KeptFactorsFactoriseTwiceAndReachTheExactFit) {
   const Mesh patch = CurvedPatch();
   Mesh scan = patch;
   scan.positions = Bumped(patch.positions, 2.0);
   ShellFitOptions options;
-  const FitResult exact = Fit(patch, scan, Sim3::Identity(), options);
-  options.factor_reuse.max_ratio = 8.0;
   const FitResult kept = Fit(patch, scan, Sim3::Identity(), options);
+  options.factor_reuse.max_ratio = 1.0;
+  const FitResult exact = Fit(patch, scan, Sim3::Identity(), options);
   EXPECT_EQ(exact.shell_system->num_factorizations(), options.schedule.stages);
   EXPECT_EQ(exact.shell_system->num_reuses(), 0);
   EXPECT_EQ(kept.shell_system->num_factorizations(), 2);
   EXPECT_GE(kept.shell_system->num_reuses(), 3);
   // The scan is the template moved vertex by vertex, so each vertex has a true place. The two
-  // iterations share their fixed points but need not end at the same one (0.055 apart at most
-  // here, of a 2-unit bump): what must hold is that the kept factors fit as well (measured: mean
-  // vertex error 0.201 against 0.215, RMS to the scan 0.01433 against 0.01428).
+  // iterations share their fixed points but need not end at the same one (0.62 apart at most
+  // here, of a 2-unit bump, where the exact fit slides farther): what must hold is that the kept
+  // factors fit as well (measured: mean vertex error 0.256 against 0.679, RMS to the scan 0.01405
+  // against 0.01379).
   const auto error = [&](const FitResult& fit) {
     return (fit.fitted.positions - scan.positions).rowwise().norm().mean();
   };

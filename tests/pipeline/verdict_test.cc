@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <set>
 
 #include "facefit/pipeline/align.h"
 #include "facefit/synth/face_model.h"
@@ -50,6 +51,32 @@ TEST(JudgeFit, TheTemplateOnItselfIsOk) {
   const nlohmann::json json = VerdictToJson(verdict, options);
   EXPECT_EQ(json["status"], "ok");
   EXPECT_TRUE(json["reasons"].empty());
+}
+
+// The alignment's estimate of the template's mirror plane (over its own vertex sample) serves the
+// verdict: the same mirror pairs, less the few within rounding of the 2 % partner tolerance.
+TEST(MakeVerdictTemplate, TakesTheAlignmentsMirrorPlane) {
+  const Mesh& tmpl = testing::SmallFaceTemplate();
+  Mesh scan = tmpl;
+  scan.positions *= 10.0;
+  const AlignResult aligned = Align(tmpl, scan, SicpOptions());
+  ASSERT_TRUE(aligned.template_mirror.usable);
+  const VerdictOptions options;
+  const VerdictTemplate own = MakeVerdictTemplate(tmpl, options);
+  const VerdictTemplate shared = MakeVerdictTemplate(tmpl, options, &aligned.template_mirror);
+  EXPECT_EQ(shared.core, own.core);
+  ASSERT_FALSE(own.mirror.empty());
+  const std::set<std::pair<int, int>> own_pairs(own.mirror.begin(), own.mirror.end());
+  int common = 0;
+  for (const auto& pair : shared.mirror) common += own_pairs.count(pair);
+  EXPECT_GT(common, 0.95 * own.mirror.size());
+  EXPECT_GT(common, 0.95 * shared.mirror.size());
+  // A given plane is the one used (a turned one pairs few vertices), unless it is not usable.
+  MirrorPlaneResult turned = aligned.template_mirror;
+  turned.plane.normal = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY()) * turned.plane.normal;
+  EXPECT_LT(MakeVerdictTemplate(tmpl, options, &turned).mirror.size(), 0.5 * own.mirror.size());
+  turned.usable = false;
+  EXPECT_EQ(MakeVerdictTemplate(tmpl, options, &turned).mirror, own.mirror);
 }
 
 // Scans with no face in them end suspect, with reasons: a sphere and a plane of the face's size.

@@ -597,9 +597,8 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   StageResult stage = RunSicp(scene, template_sample, start, bounds, nullptr, options);
   if (options.mirror && template_surface != nullptr && !stage.failed &&
       options.solver == SicpSolver::kClosedForm && options.residual == SicpResidual::kPointToPlane) {
-    const MirrorPlaneResult template_plane =
-        TemplateMirrorPlane(template_mesh, *template_surface, options.sample);
-    result.template_mirror_accepted = template_plane.accepted_fraction;
+    result.template_mirror = TemplateMirrorPlane(template_mesh, *template_surface, options.sample);
+    const MirrorPlaneResult& template_plane = result.template_mirror;
     // A template that does not map onto itself has no plane to keep.
     if (template_plane.usable && template_plane.accepted_fraction >= 0.5) {
       for (int round = 0; round < kMirrorRounds; ++round) {

@@ -50,6 +50,7 @@
 
 #include "facefit/geometry/sim3.h"
 #include "facefit/mesh/mesh.h"
+#include "facefit/pipeline/mirror_plane.h"
 
 namespace facefit {
 
@@ -177,10 +178,11 @@ struct AlignResult {
   double inlier_fraction = 0.0;
   double template_radius = 0.0;  // r_T, template units.
   int hypotheses = 0;            // Starting poses scored by init=global (0 for init=centroid).
-  // SicpOptions::mirror: fraction of the template's sampled vertices that its mirror plane maps
-  // onto its own surface, and of the scan points around the aligned template that the scan's
-  // plane maps onto the scan (0 when not estimated).
-  double template_mirror_accepted = 0.0;
+  // SicpOptions::mirror: the template's own mirror plane (template frame; its accepted_fraction
+  // is that of the template's sampled vertices it maps onto the template's surface; usable false
+  // when not estimated), which the verdict reuses, and the fraction of the scan points around the
+  // aligned template that the scan's plane maps onto the scan (0 when not estimated).
+  MirrorPlaneResult template_mirror;
   double scan_mirror_accepted = 0.0;
 };
 

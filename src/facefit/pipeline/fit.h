@@ -72,10 +72,11 @@ struct ShellFitOptions {
   FitSolver solver = FitSolver::kClosedForm;
   // Closed form without a loss: a stage keeps the last stage's factor as a preconditioner while
   // the coefficients stay within max_ratio of it, with cg_steps CG steps per iteration instead of
-  // an exact solve (shell_system.h). Default max_ratio 1: every iteration solved exactly (the
-  // paper, the Ceres twin); 8 factorises twice in the default schedule's five stages (README:
-  // 19 % less fit time, ~1 % more error).
-  FactorReuse factor_reuse;
+  // an exact solve (shell_system.h). Default max_ratio 8, cg_steps 2: the default schedule's five
+  // stages factorise twice (at 5 x 5: a quarter less time, ~1 % more error; the three iterations
+  // a stage this buys lower every error; README, "Kept factors"). max_ratio 1 solves every
+  // iteration exactly, as the paper and the Ceres twin do.
+  FactorReuse factor_reuse = {/*max_ratio=*/8.0, /*cg_steps=*/2};
   // Ceres settings for solver == kCeres. Defaults as in shell_problem.h.
   CeresShellOptions ceres;
 

@@ -25,13 +25,13 @@ struct ScheduleOptions {
   double kb_end = 1.0;
   // Fit coefficient of every stage, > 0. Default 2 (the paper).
   double kc = 2.0;
-  // Number of stages, in [1, 1000]. Default 5 (with 5 iterations each: the measurements are in
-  // configs/paper.flags).
+  // Number of stages, in [1, 1000]. Default 5 (the paper's; configs/paper.flags).
   int stages = 5;
   // Fit iterations (correspondences re-found, then one shell solve) per stage, in [1, 1000].
-  // Default 5: the fit converges like ICP, and more iterations kept lowering the vertex error
-  // (12 iterations: 1.99 mm on synthetic faces, 25: 1.80, 60: 1.57).
-  int iterations_per_stage = 5;
+  // Default 8 (the paper: 5): the fit converges like ICP, and iterations within a stage lower
+  // the vertex error more than stages do (README, "Kept factors"); with ShellFitOptions' kept
+  // factors 5 x 8 costs what 5 x 5 with exact solves did.
+  int iterations_per_stage = 8;
 
   // Throws InputError naming the field when a value is out of range or contradicts another
   // (ks_end > ks_start, ...).

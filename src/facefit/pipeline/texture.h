@@ -7,8 +7,11 @@
 //    its closest point (the image sampled at the point's interpolated UV, or the interpolated
 //    vertex colours) and, where the scan has UVs, that UV and its chart.
 // 2. Eq. 6: the same matrix as the last shell stage (its ks, kb, kc and the accepted pairs'
-//    weights; the fit's factor, updated in place for the few pairs that changed since its last
-//    solve) with new right-hand sides. Unknowns are the colours (3 columns) and, per UV chart of
+//    weights) with new right-hand sides: the fit's factor, updated in place for the few pairs
+//    that changed since its last solve, when the fit solved its last stage exactly; one numeric
+//    factorisation when it kept an older stage's factor (the default, ~0.15 s on the ICT
+//    template; conjugate gradients on the kept factor need 16 steps to reach the colours to
+//    1e-3, slower than that). Unknowns are the colours (3 columns) and, per UV chart of
 //    the scan, the fields (1_c, u 1_c, v 1_c): chart c's targets alone, with its indicator.
 //    Vertices without a target follow the shell's smooth extension (holes, outside the scan).
 // 3. Seams: a UV solve never blends two charts. A chart is a connected set of scan triangles

@@ -40,7 +40,8 @@ void VerdictOptions::Check() const {
   }
 }
 
-VerdictTemplate MakeVerdictTemplate(const Mesh& template_mesh, const VerdictOptions& options) {
+VerdictTemplate MakeVerdictTemplate(const Mesh& template_mesh, const VerdictOptions& options,
+                                    const MirrorPlaneResult* template_plane) {
   options.Check();
   const int n = template_mesh.num_vertices();
   VerdictTemplate judged;
@@ -61,7 +62,9 @@ VerdictTemplate MakeVerdictTemplate(const Mesh& template_mesh, const VerdictOpti
     }
   }
   const SurfaceIndex surface(template_mesh);
-  const MirrorPlaneResult plane = TemplateMirrorPlane(template_mesh, surface, 2000);
+  const MirrorPlaneResult plane = template_plane != nullptr && template_plane->usable
+                                      ? *template_plane
+                                      : TemplateMirrorPlane(template_mesh, surface, 2000);
   if (plane.usable && plane.accepted_fraction >= 0.5) {
     const Eigen::RowVector3d centroid = template_mesh.positions.colwise().mean();
     const double radius =

@@ -33,21 +33,24 @@
 #include "facefit/geometry/sim3.h"
 #include "facefit/mesh/mesh.h"
 #include "facefit/pipeline/fit.h"
+#include "facefit/pipeline/mirror_plane.h"
 
 namespace facefit {
 
 struct VerdictOptions {
   // Bounds of the measures in the file comment; a measure beyond its bound is a reason. The
-  // defaults sit just outside what bench-align's 32 whole heads gave with a pose penalty under
-  // 1 mm (accepted 0.52-0.60, rms 0.002-0.0034 h, core 0.59-0.70, pose drift <= 0.03 h but one
-  // 0.058, deformation 0.029-0.070), with room for noisier scanners (rms) and smaller scans
-  // (coverage): they catch gross failures, not every pose off by a degree.
+  // defaults sit just outside what bench-align's 32 whole heads and 32 face-only captures gave
+  // with a pose penalty under 1 mm and the default fit (accepted 0.50-0.59, rms 0.0019-0.0048 h,
+  // core 0.56-0.74, pose drift <= 0.035 h but three of 42 at 0.037-0.062, deformation
+  // 0.029-0.079), with room for noisier scanners (rms) and smaller scans (coverage): they catch
+  // gross failures, not every pose off by a degree. (A longer fit carries more of a wrong
+  // similarity: the 5 x 5 schedule's fits stayed under 0.03 h and 0.07 h.)
   double min_accepted_fraction = 0.4;  // In [0, 1].
   double max_rms = 0.01;               // Over h, >= 0.
   double min_core_coverage = 0.5;      // In [0, 1].
   double max_asymmetry = 0.002;        // Over h, >= 0.
-  double max_pose_drift = 0.03;        // Over h, >= 0.
-  double max_deformation = 0.07;       // Over h, >= 0.
+  double max_pose_drift = 0.035;       // Over h, >= 0.
+  double max_deformation = 0.08;       // Over h, >= 0.
   // The core: vertices off every boundary whose edge-path distance to the outer boundary loop
   // (the longest) is at least this fraction of the largest such distance. In (0, 1).
   // Default 0.4.
@@ -79,7 +82,11 @@ struct VerdictTemplate {
   std::vector<bool> core;                      // #V.
   std::vector<std::pair<int, int>> mirror;     // (left, right) vertex pairs; empty: none.
 };
-VerdictTemplate MakeVerdictTemplate(const Mesh& template_mesh, const VerdictOptions& options);
+// `template_plane`: the template's mirror plane when already estimated and usable
+// (AlignResult::template_mirror: ~37 ms of the 9.4k-vertex ICT template's ~45); null or not
+// usable: estimated here.
+VerdictTemplate MakeVerdictTemplate(const Mesh& template_mesh, const VerdictOptions& options,
+                                    const MirrorPlaneResult* template_plane = nullptr);
 
 // `fit` started from `scan_from_template`; `alignment_warning` is AlignResult::warning (empty
 // when there is none or the pose was given).
