@@ -44,13 +44,16 @@ struct VerdictOptions {
   // core 0.56-0.74, pose drift <= 0.035 h but three of 42 at 0.037-0.062, deformation
   // 0.029-0.079), with room for noisier scanners (rms) and smaller scans (coverage): they catch
   // gross failures, not every pose off by a degree. (A longer fit carries more of a wrong
-  // similarity: the 5 x 5 schedule's fits stayed under 0.03 h and 0.07 h.)
+  // similarity: the 5 x 5 schedule's fits stayed under 0.03 h.) The deformation bound leaves
+  // room for strong expressions (an ICT head with its jaw wide open: 0.084-0.089 h) below a
+  // sphere's and a plane's (0.13 and 0.14 h); on the 64 bench cases every fit over 0.08 h is
+  // flagged by its pose drift too.
   double min_accepted_fraction = 0.4;  // In [0, 1].
   double max_rms = 0.01;               // Over h, >= 0.
   double min_core_coverage = 0.5;      // In [0, 1].
   double max_asymmetry = 0.002;        // Over h, >= 0.
   double max_pose_drift = 0.035;       // Over h, >= 0.
-  double max_deformation = 0.08;       // Over h, >= 0.
+  double max_deformation = 0.11;       // Over h, >= 0.
   // The core: vertices off every boundary whose edge-path distance to the outer boundary loop
   // (the longest) is at least this fraction of the largest such distance. In (0, 1).
   // Default 0.4.
