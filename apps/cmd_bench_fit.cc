@@ -592,6 +592,12 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
     }
     std::printf("; setup %.3f, pairs %.3f, solve %.3f; peak memory so far %.0f MB\n",
                 fit.setup_seconds, fit.pair_seconds, fit.solve_seconds, PeakMemoryMb());
+    if (fit.shell_system != nullptr && solver != "ceres") {
+      std::printf("    %d factorisations, %d of them during the stage before (%.3f s there)\n",
+                  fit.shell_system->num_factorizations(),
+                  fit.shell_system->num_factorizations_ahead(),
+                  fit.shell_system->factorization_ahead_seconds());
+    }
     const IterationSplit split = SplitOf(fit);
     if (solver != "ceres") {
       std::printf("    per iteration (ms, %d iterations): %s\n", fit.iterations,
@@ -604,6 +610,7 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
       stages.push_back(s.seconds);
     }
     std::printf("\n");
+    const ShellSystem* system = fit.shell_system.get();
     result.push_back({{"solver", solver},
                       {"factor_reuse_ratio", run.reuse_ratio},
                       {"energy", fit.energy_name},
@@ -614,6 +621,8 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
                       {"setup_seconds", fit.setup_seconds},
                       {"pair_seconds", fit.pair_seconds},
                       {"solve_seconds", fit.solve_seconds},
+                      {"factorizations", system ? system->num_factorizations() : 0},
+                      {"factorizations_ahead", system ? system->num_factorizations_ahead() : 0},
                       {"stage_seconds", stages},
                       {"iteration_ms", split.ToJson()},
                       {"peak_memory_mb", PeakMemoryMb()}});

@@ -45,6 +45,9 @@ DEFINE_double(fit_factor_reuse_ratio, 8.0,
 DEFINE_int32(fit_factor_reuse_cg_steps, 2,
              "Conjugate-gradient steps per fit iteration on a kept factor (>= 1); see "
              "--fit_factor_reuse_ratio.");
+DEFINE_bool(fit_factorize_ahead, true,
+            "Closed form without a loss: factorise a stage's matrix during the stage before it, "
+            "on another thread when there are 2+ cores, so that it costs no wait (true|false).");
 DEFINE_int32(anderson_depth, 5,
              "Anderson acceleration of the fit iterations: extrapolate from this many past "
              "iterations, a step kept only when it lowers the fit energy (0..50; 0 disables, the "
@@ -132,6 +135,7 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   options.schedule.iterations_per_stage = FLAGS_iterations_per_stage;
   options.factor_reuse.max_ratio = FLAGS_fit_factor_reuse_ratio;
   options.factor_reuse.cg_steps = FLAGS_fit_factor_reuse_cg_steps;
+  options.factorize_ahead = FLAGS_fit_factorize_ahead;
   options.anderson_depth = FLAGS_anderson_depth;
   options.max_normal_angle_deg = FLAGS_fit_reject_normal_angle_deg;
   options.reject_scan_boundary = FLAGS_fit_reject_scan_boundary;

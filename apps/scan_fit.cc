@@ -115,6 +115,7 @@ nlohmann::json ScanFitMetrics(const ScanFit& result, const ScanFitOptions& optio
   metrics["verdict"] = result.verdict;
   metrics["normalization"] = ShellNormalizationName(options.fit.operators.normalization);
   metrics["factorizations"] = fit.shell_system->num_factorizations();
+  metrics["factorizations_ahead"] = fit.shell_system->num_factorizations_ahead();
   metrics["factor_updates"] = fit.shell_system->num_updates();
   metrics["factor_reuses"] = fit.shell_system->num_reuses();
   metrics["peak_memory_mb"] = PeakMemoryMb();

@@ -7,6 +7,7 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "facefit/mesh/normals.h"
 #include "facefit/mesh/topology.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/parallel.h"
 #include "facefit/util/stopwatch.h"
 
 namespace facefit {
@@ -61,6 +63,15 @@ class CholmodFactor {
   CholmodFactor& operator=(const CholmodFactor&) = delete;
 
   bool analysed() const { return symbolic_ != nullptr; }
+
+  // Takes a copy of `other`'s symbolic analysis, so that this object can factorise the same
+  // pattern independently (on another thread: each object has its own cholmod_common).
+  void CopyAnalysis(const CholmodFactor& other) {
+    CHECK(other.analysed() && !analysed());
+    symbolic_ = cholmod_copy_factor(other.symbolic_, &common_);
+    CHECK(symbolic_ != nullptr) << "cholmod_copy_factor failed, status " << common_.status;
+    row_of_ = other.row_of_;
+  }
 
   // `matrix`: full symmetric storage; CHOLMOD reads its lower triangle.
   void Analyze(const SparseMatrix& matrix) {
@@ -136,6 +147,22 @@ class CholmodFactor {
   cholmod_factor* symbolic_ = nullptr;
   cholmod_factor* factor_ = nullptr;
   std::vector<int> row_of_;  // Position of original row i in the factor's permuted order.
+};
+
+// A factorisation ahead of its use (ShellSystem::FactorizeAhead), possibly running on another
+// thread: its own factor object and its own copy of K with the requested coefficients' values.
+struct FactorAhead {
+  double ks = 0.0, kb = 0.0, kc = 0.0;
+  Eigen::VectorXd weights;
+  SparseMatrix matrix;
+  std::unique_ptr<CholmodFactor> factor = std::make_unique<CholmodFactor>();
+  bool definite = false;
+  double seconds = 0.0;
+  std::thread thread;
+
+  ~FactorAhead() {
+    if (thread.joinable()) thread.join();
+  }
 };
 
 }  // namespace
@@ -275,12 +302,15 @@ struct ShellSystem::Impl {
   Eigen::VectorXd factor_weights;
   int updates_since_factorization = 0;
   int num_factorizations = 0;
+  int num_factorizations_ahead = 0;
   int num_updates = 0;
   double factorization_seconds = 0.0;
+  double factorization_ahead_seconds = 0.0;
   double update_seconds = 0.0;
   mutable double solve_seconds = 0.0;
 
-  CholmodFactor cholmod;
+  std::unique_ptr<CholmodFactor> cholmod = std::make_unique<CholmodFactor>();
+  std::unique_ptr<FactorAhead> ahead;
   Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt;
   Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper> cg;
   mutable int last_cg_iterations = 0;
@@ -350,13 +380,16 @@ int ShellSystem::matrix_nonzeros() const { return static_cast<int>(impl_->matrix
 int ShellSystem::last_cg_iterations() const { return impl_->last_cg_iterations; }
 int ShellSystem::num_factorizations() const { return impl_->num_factorizations; }
 int ShellSystem::num_updates() const { return impl_->num_updates; }
+int ShellSystem::num_factorizations_ahead() const { return impl_->num_factorizations_ahead; }
+double ShellSystem::factorization_ahead_seconds() const {
+  return impl_->factorization_ahead_seconds;
+}
 int ShellSystem::num_reuses() const { return impl_->num_reuses; }
 double ShellSystem::factorization_seconds() const { return impl_->factorization_seconds; }
 double ShellSystem::update_seconds() const { return impl_->update_seconds; }
 double ShellSystem::solve_seconds() const { return impl_->solve_seconds; }
 
-bool ShellSystem::Precondition(double ks, double kb, double kc, const Eigen::VectorXd& weights,
-                               const FactorReuse& reuse) {
+bool ShellSystem::KeepsFactor(double ks, double kb, double kc, const FactorReuse& reuse) const {
   reuse.Check();
   const auto within = [&](double factor_value, double value) {
     if (factor_value == value) return true;
@@ -365,9 +398,18 @@ bool ShellSystem::Precondition(double ks, double kb, double kc, const Eigen::Vec
   };
   const bool same_coefficients =
       ks == impl_->factor_ks && kb == impl_->factor_kb && kc == impl_->factor_kc;
-  const bool keep = options_.linear_solver == ShellLinearSolver::kCholmodSupernodal &&
-                    impl_->factor_ks >= 0.0 && !same_coefficients && within(impl_->factor_ks, ks) &&
-                    within(impl_->factor_kb, kb) && within(impl_->factor_kc, kc);
+  const FactorAhead* ahead = impl_->ahead.get();
+  const bool ahead_of_these =
+      ahead != nullptr && ahead->ks == ks && ahead->kb == kb && ahead->kc == kc;
+  return options_.linear_solver == ShellLinearSolver::kCholmodSupernodal &&
+         impl_->factor_ks >= 0.0 && !same_coefficients && !ahead_of_these &&
+         within(impl_->factor_ks, ks) && within(impl_->factor_kb, kb) &&
+         within(impl_->factor_kc, kc);
+}
+
+bool ShellSystem::Precondition(double ks, double kb, double kc, const Eigen::VectorXd& weights,
+                               const FactorReuse& reuse) {
+  const bool keep = KeepsFactor(ks, kb, kc, reuse);
   if (!keep) {
     Factorize(ks, kb, kc, weights);
     return false;
@@ -408,6 +450,16 @@ void ShellSystem::SetMatrix(double ks, double kb, double kc, const Eigen::Vector
     }
   }
 
+  FillMatrix(ks, kb, kc, weights, &impl_->matrix);
+  impl_->ks = ks;
+  impl_->kb = kb;
+  impl_->kc = kc;
+  impl_->weights = weights;
+  impl_->factorized = false;
+}
+
+void ShellSystem::FillMatrix(double ks, double kb, double kc, const Eigen::VectorXd& weights,
+                             Eigen::SparseMatrix<double>* matrix) const {
   double c[3];
   if (options_.energy == ShellEnergy::kPaper) {
     c[0] = ks * ks;
@@ -418,15 +470,67 @@ void ShellSystem::SetMatrix(double ks, double kb, double kc, const Eigen::Vector
     c[1] = kb;
     c[2] = 0.0;
   }
-  Eigen::Map<Eigen::VectorXd> values(impl_->matrix.valuePtr(), impl_->matrix.nonZeros());
+  Eigen::Map<Eigen::VectorXd> values(matrix->valuePtr(), matrix->nonZeros());
   values =
       c[0] * impl_->term_values[0] + c[1] * impl_->term_values[1] + c[2] * impl_->term_values[2];
-  for (int i = 0; i < n; ++i) values[impl_->diagonal_position[i]] += kc * weights[i];
-  impl_->ks = ks;
-  impl_->kb = kb;
-  impl_->kc = kc;
-  impl_->weights = weights;
-  impl_->factorized = false;
+  for (int i = 0; i < num_vertices(); ++i) values[impl_->diagonal_position[i]] += kc * weights[i];
+}
+
+void ShellSystem::FactorizeAhead(double ks, double kb, double kc, const Eigen::VectorXd& weights) {
+  CHECK_EQ(weights.size(), num_vertices());
+  if (options_.linear_solver != ShellLinearSolver::kCholmodSupernodal ||
+      !impl_->cholmod->analysed()) {
+    return;
+  }
+  if (ks == impl_->factor_ks && kb == impl_->factor_kb && kc == impl_->factor_kc) return;
+  const FactorAhead* pending = impl_->ahead.get();
+  if (pending != nullptr && pending->ks == ks && pending->kb == kb && pending->kc == kc) return;
+  impl_->ahead.reset();  // Another request's: joined and dropped.
+  auto job = std::make_unique<FactorAhead>();
+  job->ks = ks;
+  job->kb = kb;
+  job->kc = kc;
+  job->weights = weights;
+  job->matrix = impl_->matrix;
+  FillMatrix(ks, kb, kc, weights, &job->matrix);
+  job->factor->CopyAnalysis(*impl_->cholmod);
+  FactorAhead* target = job.get();
+  const auto factorize = [target] {
+    const Stopwatch stopwatch;
+    target->definite = target->factor->Factorize(target->matrix);
+    target->seconds = stopwatch.Seconds();
+  };
+  if (MaxThreads() > 1) {
+    job->thread = std::thread(factorize);
+  } else {
+    // The same arithmetic as on another thread, so that the fit does not depend on the cores.
+    factorize();
+    impl_->factorization_seconds += job->seconds;
+  }
+  impl_->ahead = std::move(job);
+}
+
+double ShellSystem::TakeFactorAhead(double ks, double kb, double kc) {
+  if (impl_->ahead == nullptr) return 0.0;
+  FactorAhead& job = *impl_->ahead;
+  // For other coefficients (a later stage's): it waits for them.
+  if (job.ks != ks || job.kb != kb || job.kc != kc) return 0.0;
+  const Stopwatch wait;
+  if (job.thread.joinable()) job.thread.join();
+  const double waited = wait.Seconds();
+  impl_->factorization_ahead_seconds += job.seconds;
+  if (job.definite) {
+    std::swap(impl_->cholmod, job.factor);
+    impl_->factor_ks = ks;
+    impl_->factor_kb = kb;
+    impl_->factor_kc = kc;
+    impl_->factor_weights = job.weights;
+    impl_->updates_since_factorization = 0;
+    ++impl_->num_factorizations;
+    ++impl_->num_factorizations_ahead;
+  }
+  impl_->ahead.reset();
+  return waited;
 }
 
 void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::VectorXd& weights) {
@@ -444,7 +548,9 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
   bool definite = true;
   switch (options_.linear_solver) {
     case ShellLinearSolver::kCholmodSupernodal: {
-      if (!impl_->cholmod.analysed()) impl_->cholmod.Analyze(impl_->matrix);
+      if (!impl_->cholmod->analysed()) impl_->cholmod->Analyze(impl_->matrix);
+      // The wait for a factor made ahead counts as factorisation time.
+      const double waited = TakeFactorAhead(ks, kb, kc);
       // Same coefficients and few changed weights: a low-rank update of the factor is exact and
       // far cheaper than a refactorisation (a fit changes a handful of pairs per iteration).
       std::vector<std::pair<int, double>> changes;
@@ -461,12 +567,13 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
                           static_cast<int>(changes.size()) <= options_.max_update_rank &&
                           impl_->updates_since_factorization + static_cast<int>(changes.size()) <=
                               options_.max_updates_between_factorizations;
-      if (update && impl_->cholmod.UpdateDiagonal(changes)) {
+      if (update && impl_->cholmod->UpdateDiagonal(changes)) {
         impl_->updates_since_factorization += static_cast<int>(changes.size());
         ++impl_->num_updates;
-        impl_->update_seconds += stopwatch.Seconds();
+        impl_->update_seconds += stopwatch.Seconds() - waited;
+        impl_->factorization_seconds += waited;
       } else {
-        definite = impl_->cholmod.Factorize(impl_->matrix);
+        definite = impl_->cholmod->Factorize(impl_->matrix);
         impl_->updates_since_factorization = 0;
         ++impl_->num_factorizations;
         impl_->factorization_seconds += stopwatch.Seconds();
@@ -524,7 +631,7 @@ Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
   }
   switch (options_.linear_solver) {
     case ShellLinearSolver::kCholmodSupernodal: {
-      Eigen::MatrixXd solution = impl_->cholmod.Solve(rhs);
+      Eigen::MatrixXd solution = impl_->cholmod->Solve(rhs);
       impl_->solve_seconds += stopwatch.Seconds();
       return solution;
     }
@@ -557,11 +664,13 @@ Eigen::MatrixXd ShellSystem::PreconditionedSteps(const Eigen::MatrixXd& rhs,
                                                  const Eigen::MatrixXd& guess) const {
   // Preconditioned conjugate gradients, one independent run per column, all columns sharing
   // each multiply by K and each solve with the kept factor F.
-  const SparseMatrix& K = impl_->matrix;
+  // K is stored whole and symmetric, so K' * p = K p: the transposed product gathers each row's
+  // terms (CSR-like), twice as fast as the column-wise scatter of K * p on the ICT template.
+  const auto K = impl_->matrix.transpose();
   const int columns = static_cast<int>(rhs.cols());
   Eigen::MatrixXd x = guess;
   Eigen::MatrixXd r = rhs - K * x;
-  Eigen::MatrixXd z = impl_->cholmod.Solve(r);
+  Eigen::MatrixXd z = impl_->cholmod->Solve(r);
   Eigen::MatrixXd p = z;
   Eigen::VectorXd rz(columns);
   for (int c = 0; c < columns; ++c) rz[c] = r.col(c).dot(z.col(c));
@@ -575,7 +684,7 @@ Eigen::MatrixXd ShellSystem::PreconditionedSteps(const Eigen::MatrixXd& rhs,
       r.col(c) -= alpha * Kp.col(c);
     }
     if (step + 1 == impl_->preconditioned_steps) break;
-    z = impl_->cholmod.Solve(r);
+    z = impl_->cholmod->Solve(r);
     for (int c = 0; c < columns; ++c) {
       const double rz_next = r.col(c).dot(z.col(c));
       p.col(c) = z.col(c) + (rz[c] > 0.0 ? rz_next / rz[c] : 0.0) * p.col(c);

@@ -34,6 +34,10 @@
 // so two steps per iteration go far. On the ICT template a factorisation costs ~150 ms and a CG
 // step ~7 ms (a multiply by K and two triangular solves, three columns).
 //
+// FactorizeAhead() makes the factor of coefficients a later call will ask for while the current
+// one keeps serving solves, on the other core: the shell fit factorises a stage during the stage
+// before it, and takes the factor over with rank-one updates to the weights changed since.
+//
 // Normalised unit (why ks, kb, kc mean the same for any scan unit and template resolution):
 // the operators are dimensionless. C is scale invariant. The mass M, and so L = M^-1 C, comes in
 // one of two normalisations (ShellNormalization):
@@ -184,6 +188,21 @@ class ShellSystem {
   // whether it kept an older factor. The same throws as Factorize().
   bool Precondition(double ks, double kb, double kc, const Eigen::VectorXd& weights,
                     const FactorReuse& reuse);
+  // Whether Precondition() with these coefficients would keep the current factor now (false when
+  // a factorisation of them ahead is pending: that one is taken).
+  bool KeepsFactor(double ks, double kb, double kc, const FactorReuse& reuse) const;
+
+  // Factorises K for these coefficients and weights ahead of the Factorize() or Precondition()
+  // that will ask for them (CHOLMOD, after the first Factorize(); otherwise nothing happens): on
+  // another thread when MaxThreads() > 1, returning at once while the current factor keeps
+  // serving Solve(), and right away otherwise (the same arithmetic, so results do not depend on
+  // the cores). The next Factorize() or Precondition() with the same ks, kb and kc takes it over
+  // (waiting for it if needed) and updates it to its own weights, or refactorises when too many
+  // of them differ (max_update_rank); results equal a factorisation made then up to rounding.
+  // The shell fit factorises a stage this way during the one before it (FitSession). A request
+  // for other coefficients replaces a pending one; the object then holds one extra factor and
+  // one extra copy of K (~30 MB on the ICT template).
+  void FactorizeAhead(double ks, double kb, double kc, const Eigen::VectorXd& weights);
 
   // Minimiser of E for the current factorisation. targets: #V by k (rows of zero weight are
   // ignored), caller's units. initial_guess (#V by k; may be null except after a Precondition()
@@ -208,6 +227,10 @@ class ShellSystem {
   int last_cg_iterations() const;
   // Numeric factorisations, low-rank updates and Precondition() calls that kept a factor so far.
   int num_factorizations() const;
+  // Of num_factorizations(), those made by FactorizeAhead(), and their seconds on whichever
+  // thread made them (factorization_seconds() has only this thread's: the wait for them).
+  int num_factorizations_ahead() const;
+  double factorization_ahead_seconds() const;
   int num_reuses() const;
   int num_updates() const;
   // Wall seconds spent so far in numeric factorisations (with refilling K's values), in low-rank
@@ -229,6 +252,12 @@ class ShellSystem {
  private:
   // K's values for these coefficients and weights (checked), without factorising.
   void SetMatrix(double ks, double kb, double kc, const Eigen::VectorXd& weights);
+  // Writes K's values for these coefficients and weights into `matrix` (K's pattern).
+  void FillMatrix(double ks, double kb, double kc, const Eigen::VectorXd& weights,
+                  Eigen::SparseMatrix<double>* matrix) const;
+  // A factor made ahead for these coefficients becomes the factor (the wait for it returned, in
+  // seconds); one of other coefficients stays pending.
+  double TakeFactorAhead(double ks, double kb, double kc);
   // Solve() on a kept factor: preconditioned CG steps on K x = rhs from `guess`.
   Eigen::MatrixXd PreconditionedSteps(const Eigen::MatrixXd& rhs,
                                       const Eigen::MatrixXd& guess) const;

@@ -242,7 +242,9 @@ TEST(Fit, StageRejectionsReuseOneFactorisationPerStage) {
       EXPECT_GT(every_iteration.shell_system->num_updates(), 0)
           << "the control case should flip some pairs within a stage";
       EXPECT_EQ(every_stage.shell_system->num_factorizations(), options.schedule.stages);
-      EXPECT_LE(every_stage.shell_system->num_updates(), 1);  // The fit's last iteration.
+      // The fit's last iteration, and each stage's factor made ahead updated to its weights.
+      EXPECT_LE(every_stage.shell_system->num_updates(),
+                1 + every_stage.shell_system->num_factorizations_ahead());
     }
     for (const FitResult* result : {&every_iteration, &every_stage}) {
       EXPECT_LT(result->rms, 0.05) << FitSolverName(solver);
@@ -288,6 +290,30 @@ TEST(Fit, KeptFactorsFactoriseTwiceAndReachTheExactFit) {
   };
   EXPECT_LT(error(kept), 1.1 * error(exact)) << "exact " << error(exact);
   EXPECT_LT(kept.rms, 1.1 * exact.rms) << "exact " << exact.rms;
+}
+
+TEST(Fit, FactorisingAheadChangesWhenTheFactorIsMadeNotTheFit) {
+  const Mesh patch = CurvedPatch();
+  Mesh scan = patch;
+  scan.positions = Bumped(patch.positions, 2.0);
+  for (const double ratio : {8.0, 1.0}) {
+    ShellFitOptions options;
+    options.factor_reuse.max_ratio = ratio;
+    const FitResult ahead = Fit(patch, scan, Sim3::Identity(), options);
+    options.factorize_ahead = false;
+    const FitResult then = Fit(patch, scan, Sim3::Identity(), options);
+    const ShellSystem& system = *ahead.shell_system;
+    // Kept factors: stage 3 factorises (during stage 2); exact solves: every stage after the
+    // first.
+    EXPECT_EQ(system.num_factorizations_ahead(), ratio > 1.0 ? 1 : options.schedule.stages - 1)
+        << "ratio " << ratio;
+    EXPECT_EQ(system.num_factorizations(), then.shell_system->num_factorizations());
+    EXPECT_EQ(then.shell_system->num_factorizations_ahead(), 0);
+    // A factor made ahead and updated to the stage's weights equals a factorisation of them up to
+    // rounding (~1e-13, shell_system_test), which the fit's iterations do not amplify here.
+    EXPECT_LT((ahead.fitted.positions - then.fitted.positions).cwiseAbs().maxCoeff(), 1e-8)
+        << "ratio " << ratio;
+  }
 }
 
 // A landmark pulls its vertex toward a target off the scan: with a heavy weight the vertex

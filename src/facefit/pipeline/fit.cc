@@ -255,6 +255,9 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
   result.initial_accepted_fraction = static_cast<double>(pairs.NumAccepted()) / n;
   const ShellOperators& ops = system_->operators();
   const std::vector<StageCoefficients> schedule = AnnealingSchedule(options_.schedule);
+  const bool factorize_ahead =
+      closed_form && options_.factorize_ahead && loss == nullptr &&
+      options_.shell.linear_solver == ShellLinearSolver::kCholmodSupernodal;
   for (const StageCoefficients& coefficients : schedule) {
     const bool last_stage = &coefficients == &schedule.back();
     const Stopwatch stage_stopwatch;
@@ -289,6 +292,14 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
                           landmark_weight(l) * (options_.landmark_positions.row(l) - rest.row(v))) /
                          total;
         weights(v) = total;
+      }
+      if (factorize_ahead && !last_stage && iteration == std::min(1, coefficients.iterations - 1)) {
+        // The next stage factorises (it cannot keep this one's factor): from the second
+        // iteration, with the weights of the pairs so far, the rest of this stage hides it.
+        const StageCoefficients& next = schedule[report.stage + 1];
+        if (!system_->KeepsFactor(next.ks, next.kb, next.kc, options_.factor_reuse)) {
+          system_->FactorizeAhead(next.ks, next.kb, next.kc, weights);
+        }
       }
       if (options_.rejection_refresh == RejectionRefresh::kEveryStage) {
         // The fit's last solve takes the final rules too, so the result's pairs are the ones
@@ -367,7 +378,8 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
     report.seconds = stage_stopwatch.Seconds();
     VLOG(1) << "stage " << report.stage << ": ks " << report.ks << " kb " << report.kb << " rms "
             << report.rms << " accepted " << report.accepted_fraction << " energy " << report.energy
-            << " (" << report.seconds << " s)";
+            << ", " << report.rejected_accelerations << " accelerations rejected ("
+            << report.seconds << " s)";
     result.stages.push_back(std::move(report));
   }
 

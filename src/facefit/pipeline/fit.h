@@ -77,6 +77,10 @@ struct ShellFitOptions {
   // a stage this buys lower every error; README, "Kept factors"). max_ratio 1 solves every
   // iteration exactly, as the paper and the Ceres twin do.
   FactorReuse factor_reuse = {/*max_ratio=*/8.0, /*cg_steps=*/2};
+  // Closed form (CHOLMOD) without a loss: a stage that factorises is factorised during the stage
+  // before it (ShellSystem::FactorizeAhead), on another thread when there are two or more
+  // (MaxThreads()), so that its factorisation costs no wait. Default true.
+  bool factorize_ahead = true;
   // Ceres settings for solver == kCeres. Defaults as in shell_problem.h.
   CeresShellOptions ceres;
 

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "facefit/util/errors.h"
+#include "facefit/util/parallel.h"
 #include "tests/support/test_data.h"
 
 namespace facefit {
@@ -214,6 +215,76 @@ TEST_P(ShellSystemTest, AKeptFactorPreconditionsConjugateGradientsTowardTheNewMi
   EXPECT_LT((kept.Solve(t) - exact).norm(), 1e-10 * exact.norm());
   reuse.max_ratio = 0.5;
   EXPECT_THROW(kept.Precondition(6.0, 3.0, 2.0, w, reuse), InputError);
+}
+
+TEST_P(ShellSystemTest, AFactorMadeAheadIsTakenOverAndUpdatedToTheNewWeights) {
+  const Mesh mesh = BumpyGrid(12, 6.0);
+  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.4);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 17);
+  ShellSystem system(ops, options);
+  system.Factorize(16.0, 6.0, 2.0, w);
+  const Eigen::MatrixXd before = system.Solve(t);
+  system.FactorizeAhead(6.0, 3.0, 2.0, w);
+  // The current factor serves solves meanwhile, and a kept factor stays kept for coefficients
+  // other than the pending ones.
+  EXPECT_EQ(system.Solve(t), before);
+  FactorReuse reuse;
+  reuse.max_ratio = 8.0;
+  EXPECT_TRUE(system.KeepsFactor(8.0, 4.0, 2.0, reuse));
+  EXPECT_FALSE(system.KeepsFactor(6.0, 3.0, 2.0, reuse));  // The pending factor is taken.
+  for (int i : {4, 9, 33, 80}) w[i] = 1.0 - w[i];  // The next stage's pairs differ a little.
+  EXPECT_FALSE(system.Precondition(6.0, 3.0, 2.0, w, reuse));
+  EXPECT_EQ(system.num_factorizations(), 2);
+  EXPECT_EQ(system.num_factorizations_ahead(), 1);
+  EXPECT_EQ(system.num_updates(), 1);  // To the four changed weights.
+  EXPECT_GT(system.factorization_ahead_seconds(), 0.0);
+  ShellSystem fresh(ops, options);
+  fresh.Factorize(6.0, 3.0, 2.0, w);
+  const Eigen::MatrixXd expected = fresh.Solve(t);
+  // A factorisation plus an update of four weights: ~1e-13 as in the update test above.
+  constexpr double kTolerance = 1e-10;
+  EXPECT_LT((system.Solve(t) - expected).norm(), kTolerance * expected.norm());
+
+  // A request replaced by another, and one for the current factor's coefficients, are dropped.
+  system.FactorizeAhead(1.0, 1.0, 2.0, w);
+  system.FactorizeAhead(2.0, 1.0, 2.0, w);
+  system.FactorizeAhead(6.0, 3.0, 2.0, w);
+  system.Factorize(1.0, 1.0, 2.0, w);
+  EXPECT_EQ(system.num_factorizations_ahead(), 1);
+  system.Factorize(2.0, 1.0, 2.0, w);
+  EXPECT_EQ(system.num_factorizations_ahead(), 2);
+  EXPECT_EQ(system.num_factorizations(), 4);
+  ShellSystem fresh_last(ops, options);
+  fresh_last.Factorize(2.0, 1.0, 2.0, w);
+  const Eigen::MatrixXd expected_last = fresh_last.Solve(t);
+  EXPECT_LT((system.Solve(t) - expected_last).norm(), kTolerance * expected_last.norm());
+}
+
+TEST(ShellSystem, AFactorAheadOnOneThreadIsTheSameAsOnAnother) {
+  const Mesh mesh = BumpyGrid(10, 6.0);
+  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.4);
+  Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 19);
+  Eigen::MatrixXd solutions[2];
+  for (const int threads : {1, 2}) {
+    SetMaxThreads(threads);
+    ShellSystem system(ops, {});
+    system.FactorizeAhead(6.0, 3.0, 2.0, w);  // No analysis yet: nothing happens.
+    system.Factorize(6.0, 3.0, 2.0, w);
+    EXPECT_EQ(system.num_factorizations_ahead(), 0);
+    system.FactorizeAhead(2.0, 1.0, 2.0, w);
+    Eigen::VectorXd next = w;
+    next[5] = 1.0 - next[5];
+    system.Factorize(2.0, 1.0, 2.0, next);
+    EXPECT_EQ(system.num_factorizations_ahead(), 1);
+    EXPECT_EQ(system.num_factorizations(), 2);
+    solutions[threads - 1] = system.Solve(t);
+  }
+  SetMaxThreads(0);
+  EXPECT_EQ(solutions[0], solutions[1]);  // Bit for bit.
 }
 
 TEST_P(ShellSystemTest, FactorizingUnchangedInputsAgainDoesNothing) {
