@@ -134,10 +134,11 @@ struct ShellSystemOptions {
   ShellLinearSolver linear_solver = ShellLinearSolver::kCholmodSupernodal;
   // CHOLMOD only: when Factorize() is called again with the same ks, kb, kc and at most this
   // many changed weights, the factor is modified by rank-one updates/downdates (exact) instead of
-  // being refactorised. >= 0; 0 always refactorises. Default 1000: on the ICT template's paper
-  // matrix 30 changed weights cost 7 ms against 220 ms for a refactorisation (CPU), so the
-  // break-even is near 1000.
-  int max_update_rank = 1000;
+  // being refactorised. >= 0; 0 always refactorises. Default 500: a changed weight costs
+  // ~0.26 ms on the ICT template's paper matrix against ~155 ms for a refactorisation, so the
+  // break-even is near 600 changes, and near 520-550 on MeshMonk's template and synthetic ones of
+  // 8k and 2k vertices (both costs grow alike with the template).
+  int max_update_rank = 500;
   // CHOLMOD only: refactorise anyway once this many rank-one modifications accumulated since the
   // last factorisation (bounds the build-up of rounding). >= 0. Default 5000.
   int max_updates_between_factorizations = 5000;
