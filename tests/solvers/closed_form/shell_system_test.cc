@@ -64,6 +64,15 @@ Eigen::MatrixXd EnergyGradient(const ShellOperators& ops, ShellEnergy energy, do
   return shell + kc * w.asDiagonal() * (d - t);
 }
 
+// The minimiser for targets t from a system that factorised (ks, kb, kc, w) and nothing else.
+Eigen::MatrixXd FreshSolution(const ShellOperators& ops, const ShellSystemOptions& options,
+                              double ks, double kb, double kc, const Eigen::VectorXd& w,
+                              const Eigen::MatrixXd& t) {
+  ShellSystem fresh(ops, options);
+  fresh.Factorize(ks, kb, kc, w);
+  return fresh.Solve(t);
+}
+
 class ShellSystemTest : public ::testing::TestWithParam<ShellEnergy> {};
 
 TEST_P(ShellSystemTest, EveryBackendReachesTheMinimiser) {
@@ -133,12 +142,10 @@ TEST_P(ShellSystemTest, LowRankUpdateOfTheFactorEqualsARefactorisation) {
   updated.Factorize(5.0, 2.0, 2.0, w);
   EXPECT_EQ(updated.num_factorizations(), 1);
   EXPECT_EQ(updated.num_updates(), 1);
-  ShellSystem fresh(ops, options);
-  fresh.Factorize(5.0, 2.0, 2.0, w);
   // Updates and downdates are backward stable; on this system they agree with a fresh factor to
   // ~1e-13.
   constexpr double kUpdateTolerance = 1e-10;
-  const Eigen::MatrixXd expected = fresh.Solve(t);
+  const Eigen::MatrixXd expected = FreshSolution(ops, options, 5.0, 2.0, 2.0, w, t);
   EXPECT_LT((updated.Solve(t) - expected).norm(), kUpdateTolerance * expected.norm());
 }
 
@@ -165,9 +172,7 @@ TEST_P(ShellSystemTest, FactorisationsAndUpdatesInAnyOrderMatchAFreshSystem) {
   for (const Step& step : steps) {
     for (const int i : step.flipped) w[i] = 1.0 - w[i];
     reused.Factorize(step.ks, step.kb, 2.0, w);
-    ShellSystem fresh(ops, options);
-    fresh.Factorize(step.ks, step.kb, 2.0, w);
-    const Eigen::MatrixXd expected = fresh.Solve(t);
+    const Eigen::MatrixXd expected = FreshSolution(ops, options, step.ks, step.kb, 2.0, w, t);
     EXPECT_LT((reused.Solve(t) - expected).norm(), kTolerance * expected.norm())
         << "ks " << step.ks << ", " << step.flipped.size() << " flipped weights";
   }
@@ -241,9 +246,7 @@ TEST_P(ShellSystemTest, AFactorMadeAheadIsTakenOverAndUpdatedToTheNewWeights) {
   EXPECT_EQ(system.num_factorizations_ahead(), 1);
   EXPECT_EQ(system.num_updates(), 1);  // To the four changed weights.
   EXPECT_GT(system.factorization_ahead_seconds(), 0.0);
-  ShellSystem fresh(ops, options);
-  fresh.Factorize(6.0, 3.0, 2.0, w);
-  const Eigen::MatrixXd expected = fresh.Solve(t);
+  const Eigen::MatrixXd expected = FreshSolution(ops, options, 6.0, 3.0, 2.0, w, t);
   // A factorisation plus an update of four weights: ~1e-13 as in the update test above.
   constexpr double kTolerance = 1e-10;
   EXPECT_LT((system.Solve(t) - expected).norm(), kTolerance * expected.norm());
@@ -257,9 +260,7 @@ TEST_P(ShellSystemTest, AFactorMadeAheadIsTakenOverAndUpdatedToTheNewWeights) {
   system.Factorize(2.0, 1.0, 2.0, w);
   EXPECT_EQ(system.num_factorizations_ahead(), 2);
   EXPECT_EQ(system.num_factorizations(), 4);
-  ShellSystem fresh_last(ops, options);
-  fresh_last.Factorize(2.0, 1.0, 2.0, w);
-  const Eigen::MatrixXd expected_last = fresh_last.Solve(t);
+  const Eigen::MatrixXd expected_last = FreshSolution(ops, options, 2.0, 1.0, 2.0, w, t);
   EXPECT_LT((system.Solve(t) - expected_last).norm(), kTolerance * expected_last.norm());
 }
 
