@@ -160,6 +160,11 @@ struct FactorAhead {
   double seconds = 0.0;
   std::thread thread;
 
+  // Whether this factorisation is of these coefficients.
+  bool Of(double stretch, double bend, double fit) const {
+    return ks == stretch && kb == bend && kc == fit;
+  }
+
   ~FactorAhead() {
     if (thread.joinable()) thread.join();
   }
@@ -300,6 +305,9 @@ struct ShellSystem::Impl {
   // The coefficients and weights the current factor is of (CHOLMOD: updates modify it).
   double factor_ks = -1.0, factor_kb = -1.0, factor_kc = -1.0;
   Eigen::VectorXd factor_weights;
+  bool FactorOf(double stretch, double bend, double fit) const {
+    return factor_ks == stretch && factor_kb == bend && factor_kc == fit;
+  }
   int updates_since_factorization = 0;
   int num_factorizations = 0;
   int num_factorizations_ahead = 0;
@@ -396,13 +404,9 @@ bool ShellSystem::KeepsFactor(double ks, double kb, double kc, const FactorReuse
     if (!(factor_value > 0.0 && value > 0.0)) return false;
     return std::max(factor_value / value, value / factor_value) <= reuse.max_ratio;
   };
-  const bool same_coefficients =
-      ks == impl_->factor_ks && kb == impl_->factor_kb && kc == impl_->factor_kc;
-  const FactorAhead* ahead = impl_->ahead.get();
-  const bool ahead_of_these =
-      ahead != nullptr && ahead->ks == ks && ahead->kb == kb && ahead->kc == kc;
+  const bool ahead_of_these = impl_->ahead != nullptr && impl_->ahead->Of(ks, kb, kc);
   return options_.linear_solver == ShellLinearSolver::kCholmodSupernodal &&
-         impl_->factor_ks >= 0.0 && !same_coefficients && !ahead_of_these &&
+         impl_->factor_ks >= 0.0 && !impl_->FactorOf(ks, kb, kc) && !ahead_of_these &&
          within(impl_->factor_ks, ks) && within(impl_->factor_kb, kb) &&
          within(impl_->factor_kc, kc);
 }
@@ -482,9 +486,8 @@ void ShellSystem::FactorizeAhead(double ks, double kb, double kc, const Eigen::V
       !impl_->cholmod->analysed()) {
     return;
   }
-  if (ks == impl_->factor_ks && kb == impl_->factor_kb && kc == impl_->factor_kc) return;
-  const FactorAhead* pending = impl_->ahead.get();
-  if (pending != nullptr && pending->ks == ks && pending->kb == kb && pending->kc == kc) return;
+  if (impl_->FactorOf(ks, kb, kc)) return;
+  if (impl_->ahead != nullptr && impl_->ahead->Of(ks, kb, kc)) return;
   impl_->ahead.reset();  // Another request's: joined and dropped.
   auto job = std::make_unique<FactorAhead>();
   job->ks = ks;
@@ -514,7 +517,7 @@ double ShellSystem::TakeFactorAhead(double ks, double kb, double kc) {
   if (impl_->ahead == nullptr) return 0.0;
   FactorAhead& job = *impl_->ahead;
   // For other coefficients (a later stage's): it waits for them.
-  if (job.ks != ks || job.kb != kb || job.kc != kc) return 0.0;
+  if (!job.Of(ks, kb, kc)) return 0.0;
   const Stopwatch wait;
   if (job.thread.joinable()) job.thread.join();
   const double waited = wait.Seconds();
@@ -554,8 +557,7 @@ void ShellSystem::Factorize(double ks, double kb, double kc, const Eigen::Vector
       // Same coefficients and few changed weights: a low-rank update of the factor is exact and
       // far cheaper than a refactorisation (a fit changes a handful of pairs per iteration).
       std::vector<std::pair<int, double>> changes;
-      const bool same_coefficients =
-          ks == impl_->factor_ks && kb == impl_->factor_kb && kc == impl_->factor_kc;
+      const bool same_coefficients = impl_->FactorOf(ks, kb, kc);
       if (same_coefficients) {
         for (int i = 0; i < n; ++i) {
           if (weights[i] != impl_->factor_weights[i]) {
