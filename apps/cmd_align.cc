@@ -18,6 +18,7 @@
 #include "facefit/io/read_mesh.h"
 #include "facefit/io/transform_json.h"
 #include "facefit/pipeline/align.h"
+#include "facefit/pipeline/figures.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
 
@@ -47,6 +48,7 @@ nlohmann::json ResultJson(const AlignResult& result) {
   extra["warning"] = result.warning;
   extra["inlier_fraction"] = result.inlier_fraction;
   extra["initial"] = Sim3ToJson(result.initial_scan_from_template);
+  extra["stretch"] = StretchJson(result);
   return extra;
 }
 
@@ -63,7 +65,8 @@ void PrintReport(const AlignResult& result) {
         << " (scan units)";
   }
   out << ", " << result.iterations << " iterations, " << std::setprecision(3) << result.seconds
-      << " s, inliers " << std::setprecision(3) << result.inlier_fraction << ", converged "
+      << " s, inliers " << std::setprecision(3) << result.inlier_fraction << ", stretches "
+      << (result.stretched.stretch / pose.scale).transpose() << ", converged "
       << (result.converged ? "yes" : "no") << "\n";
   std::cout << out.str();
   if (!result.warning.empty()) std::cerr << "align: WARNING: " << result.warning << "\n";

@@ -68,7 +68,7 @@ DEFINE_string(bench_align_sets, "synth_mean,synth_identity,ict,simpop,head,face_
 DEFINE_string(bench_align_configs, "all",
               "Comma-separated configurations to score, or 'all'. Options are: default|ceres|"
               "point_to_point|loss_none|loss_cauchy|loss_soft_l1|loss_arctan|loss_tukey|"
-              "no_symmetric|no_mirror|centroid_start|refine_by_fit|paper|plain_icp.");
+              "no_symmetric|no_mirror|no_stretch|centroid_start|refine_by_fit|paper|plain_icp.");
 DEFINE_bool(bench_align_identifiability, false,
             "Also print, for every synth_identity and simpop case, how far the surface determines "
             "the least-squares truth: the stretches of the best affine map, SICP on the scan and "
@@ -121,6 +121,7 @@ AlignResult AlignWith(const Config& config, const Mesh& template_mesh, const Mes
     const PoseRefineResult refined = RefinePoseByFit(
         template_mesh, SurfaceIndex(scan), result.scan_from_template, ShellFitOptions(), refine);
     result.scan_from_template = refined.scan_from_template;
+    result.stretched = StretchedSimilarity::FromSim3(refined.scan_from_template);
     result.seconds += refined.seconds;
   }
   return result;
@@ -155,6 +156,9 @@ std::vector<Config> AllConfigs() {
   options = defaults;
   options.mirror = false;
   configs.push_back({"no_mirror", "default without the mirror-plane step", options});
+  options = defaults;
+  options.stretch = false;
+  configs.push_back({"no_stretch", "default without the stretch step", options});
 
   options = defaults;
   options.init = SicpInit::kCentroid;
@@ -191,14 +195,16 @@ struct Outcome {
 };
 
 // Mean vertex error (mm) against the true face of the fit (the fit flags' options) from `pose`,
-// and the fit's verdict when `verdict` is given.
+// and, when `verdict` is given, the fit's verdict with `aligned` the alignment `pose` came from.
 double FitErrorMm(const BenchCase& c, const Sim3& pose, const ShellFitOptions& options,
-                  const std::string& alignment_warning = "", FitVerdict* verdict = nullptr) {
+                  const AlignResult* aligned = nullptr, FitVerdict* verdict = nullptr) {
   const FitResult fit = Fit(*c.template_mesh, c.scan, pose, options);
   if (verdict != nullptr) {
+    CHECK(aligned != nullptr);
     const VerdictOptions verdict_options;
     const VerdictTemplate judged = MakeVerdictTemplate(*c.template_mesh, verdict_options);
-    *verdict = JudgeFit(*c.template_mesh, judged, pose, fit, alignment_warning, verdict_options);
+    *verdict = JudgeFit(*c.template_mesh, judged, aligned->stretched, fit, aligned->warning,
+                        verdict_options);
   }
   return (fit.fitted.positions - c.true_face.positions).rowwise().norm().mean() * c.mm_per_unit;
 }
@@ -659,8 +665,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
       Outcome outcome = Score(c, aligned);
       outcome.cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
       if (penalty) {
-        outcome.fit_error_mm = FitErrorMm(c, aligned.scan_from_template, fit_options,
-                                          aligned.warning, &outcome.verdict);
+        outcome.fit_error_mm =
+            FitErrorMm(c, aligned.scan_from_template, fit_options, &aligned, &outcome.verdict);
         outcome.pose_penalty_mm = outcome.fit_error_mm - truth_fit_error;
       }
       outcomes[k].push_back(outcome);
@@ -673,11 +679,12 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
                           : std::string());
       if (penalty) {
         const FitVerdict& v = outcome.verdict;
-        VLOG(1) << c.name << " verdict " << (v.ok ? "ok" : "suspect") << " penalty "
-                << outcome.pose_penalty_mm << " accepted " << v.accepted_fraction << " rms "
-                << v.rms << " core " << v.core_coverage << " asym " << v.asymmetry << " drift "
-                << v.pose_drift << " deform " << v.deformation << " drot "
-                << v.drift_rotation_deg << " dscale " << v.drift_scale;
+        VLOG(1) << c.name << " " << configs[k].name << " verdict " << (v.ok ? "ok" : "suspect")
+                << " penalty " << outcome.pose_penalty_mm << " accepted " << v.accepted_fraction
+                << " rms " << v.rms << " core " << v.core_coverage << " asym " << v.asymmetry
+                << " drift " << v.pose_drift << " deform " << v.deformation << " drot "
+                << v.drift_rotation_deg << " dscale " << v.drift_scale
+                << (v.reasons.empty() ? std::string() : " | " + v.reasons.front());
       }
     }
     truth_fit_errors.push_back(truth_fit_error);

@@ -345,16 +345,21 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
   // Only SICP's pose is refined; the reference pose is the truth.
   PoseRefineOptions refine;
   std::string alignment_warning;
+  StretchedSimilarity aligned = StretchedSimilarity::FromSim3(start);
   if (pose == "sicp") {
     const AlignResult align = Align(*c.template_mesh, c.scan, sicp_options);
     start = align.scan_from_template;
+    aligned = align.stretched;
     row.align_seconds = align.seconds;
     alignment_warning = align.warning;
     refine = PoseRefineOptionsFromFlags();
   }
   const RefinedFitResult run = RefineAndFit(*c.template_mesh, c.scan, start, options, refine);
   start = run.refinement.scan_from_template;
-  if (refine.rounds > 0) row.align_seconds += run.refinement.seconds;
+  if (refine.rounds > 0) {
+    row.align_seconds += run.refinement.seconds;
+    aligned = StretchedSimilarity::FromSim3(start);
+  }
   if (pose == "sicp" && c.has_reference_pose) {
     row.pose_rotation_deg = RotationAngleDeg(start.rotation, c.reference_pose.rotation);
     row.pose_scale_ratio = start.scale / c.reference_pose.scale;
@@ -367,8 +372,8 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
   row.fit_seconds = fit.seconds;
   const VerdictOptions verdict_options;
   row.verdict = JudgeFit(*c.template_mesh, MakeVerdictTemplate(*c.template_mesh, verdict_options),
-                         start, fit, alignment_warning, verdict_options)
-                    .ok
+                         aligned, fit, alignment_warning, verdict_options)
+                        .ok
                     ? "ok"
                     : "suspect";
   row.rms_mm = fit.rms * c.mm_per_unit;

@@ -47,6 +47,15 @@ DEFINE_bool(mirror, true,
             "Keep the face's bilateral symmetry: after SICP, fit the scan's mirror plane around "
             "the aligned template, turn the template's plane onto it and go on with steps that "
             "keep it (true|false; needs --symmetric, closed_form, point_to_plane).");
+DEFINE_bool(stretch, true,
+            "After SICP (and --mirror), fit a scale per template axis (width, height, depth) and "
+            "take that stretched pose's nearest similarity: another person's face is not a scaled "
+            "template (true|false; needs closed_form, point_to_plane and scale estimation).");
+DEFINE_double(stretch_max_ratio, 1.5,
+              "--stretch: the largest axis scale is at most this times the smallest ([1, 4]).");
+DEFINE_int32(stretch_sample, 3000,
+             "--stretch: template vertices per iteration of the stretch step, drawn once with "
+             "--seed; 0 = all (>= 0).");
 DEFINE_int32(sample, 1000,
              "Template vertices per SICP iteration (and scan points for --symmetric), drawn once "
              "with --seed; 0 = all (>= 0).");
@@ -101,6 +110,9 @@ SicpOptions SicpOptionsFromFlags() {
   options.reject_distance = FLAGS_reject_distance;
   options.symmetric = FLAGS_symmetric;
   options.mirror = FLAGS_mirror;
+  options.stretch = FLAGS_stretch;
+  options.stretch_max_ratio = FLAGS_stretch_max_ratio;
+  options.stretch_sample = FLAGS_stretch_sample;
   options.sample = FLAGS_sample;
   options.seed = FLAGS_seed;
   try {

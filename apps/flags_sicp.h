@@ -19,6 +19,9 @@ DECLARE_bool(reject_boundary);
 DECLARE_double(reject_distance);
 DECLARE_bool(symmetric);
 DECLARE_bool(mirror);
+DECLARE_bool(stretch);
+DECLARE_double(stretch_max_ratio);
+DECLARE_int32(stretch_sample);
 DECLARE_int32(sample);
 
 namespace facefit::app {

@@ -52,7 +52,7 @@ nlohmann::json VerdictJson(const Mesh& template_mesh, const AlignResult& align,
   const VerdictOptions options;
   const FitVerdict verdict =
       JudgeFit(template_mesh, MakeVerdictTemplate(template_mesh, options, &align.template_mirror),
-               align.scan_from_template, fit, align.warning, options);
+               align.stretched, fit, align.warning, options);
   if (print) {
     std::string reasons;
     for (const std::string& reason : verdict.reasons) reasons += (reasons.empty() ? ": " : "; ") + reason;

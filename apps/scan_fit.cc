@@ -61,6 +61,7 @@ ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
   if (options.given_pose != nullptr) {
     scan_from_template = *options.given_pose;
     align.scan_from_template = scan_from_template;
+    align.stretched = StretchedSimilarity::FromSim3(scan_from_template);
     align.initial_scan_from_template = scan_from_template;
     align.converged = true;  // A given pose is taken as final.
     result.alignment["source"] = options.given_pose_source;
@@ -91,6 +92,7 @@ ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
     result.alignment["refinement_seconds"] = refined.seconds;
     scan_from_template = refined.scan_from_template;
     align.scan_from_template = scan_from_template;
+    align.stretched = StretchedSimilarity::FromSim3(scan_from_template);
     if (options.print) {
       std::printf("pose refined by %zu probe fits: scale %.6g, %.3f s\n", refined.history.size(),
                   scan_from_template.scale, refined.seconds);

@@ -463,8 +463,10 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
             {"velocity_weight", options.velocity_weight},
             {"acceleration_weight", options.acceleration_weight}};
         if (tracked_failure.empty()) {
-          verdict = VerdictToJson(JudgeFit(template_mesh, judged, pose, fit, "", verdict_options),
-                                  verdict_options);
+          verdict =
+              VerdictToJson(JudgeFit(template_mesh, judged, StretchedSimilarity::FromSim3(pose),
+                                     fit, "", verdict_options),
+                            verdict_options);
         }
         if (options.realign_suspect && (!tracked_failure.empty() || verdict.at("status") != "ok")) {
           full.print = false;  // A realigned frame prints one progress line.

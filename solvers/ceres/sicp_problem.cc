@@ -13,11 +13,25 @@
 #include "solvers/ceres/loss_registry.h"
 #include "solvers/ceres/point_to_plane_cost.h"
 #include "solvers/ceres/point_to_point_cost.h"
+#include "solvers/ceres/stretched_point_to_plane_cost.h"
 
 namespace facefit {
 namespace {
 
 std::string Str(double value) { return std::to_string(value); }
+
+// Dense QR on one thread (a pose has at most 10 parameters), quiet, with `options`' limits.
+ceres::Solver::Options SolverOptions(const SimilarityProblemOptions& options) {
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = options.max_num_iterations;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.gradient_tolerance = options.gradient_tolerance;
+  solver_options.parameter_tolerance = options.parameter_tolerance;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  return solver_options;
+}
 
 }  // namespace
 
@@ -103,14 +117,7 @@ SimilarityProblemResult SolveSimilarityProblem(const Points& source, const Point
     }
   }
 
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.max_num_iterations;
-  solver_options.function_tolerance = options.function_tolerance;
-  solver_options.gradient_tolerance = options.gradient_tolerance;
-  solver_options.parameter_tolerance = options.parameter_tolerance;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
+  const ceres::Solver::Options solver_options = SolverOptions(options);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   int iterations = static_cast<int>(summary.iterations.size());
@@ -148,6 +155,64 @@ SimilarityProblemResult SolveSimilarityProblem(const Points& source, const Point
           .normalized()
           .toRotationMatrix();
   solved.translation = b_bar + unit * translation - solved.scale * (solved.rotation * a_bar);
+  result.target_from_source = solved;
+  return result;
+}
+
+StretchedSimilarityProblemResult SolveStretchedSimilarityProblem(
+    const Points& source, const Points& target, const Points& target_normals,
+    const Eigen::VectorXd& weights, const StretchedSimilarity& initial,
+    const SimilarityProblemOptions& options) {
+  options.Check();
+  CHECK_EQ(source.rows(), target.rows());
+  CHECK_EQ(source.rows(), weights.size());
+  CHECK_EQ(target_normals.rows(), target.rows());
+  StretchedSimilarityProblemResult result;
+  result.target_from_source = initial;
+  const double total = weights.sum();
+  if (!(total > 0.0)) return result;
+
+  // Normalised frame: u' = A^T (a - a_bar) g0 / u, b' = (b - b_bar) / u, g0 the initial
+  // stretches' geometric mean, so that R' = R A, e^l' = m / g0, t' = (L a_bar + t - b_bar) / u.
+  const double unit = options.residual_unit;
+  const Eigen::Matrix3d& axes = initial.axes;
+  const double g0 = initial.MeanScale();
+  CHECK_GT(g0, 0.0);
+  const Eigen::Vector3d a_bar = (source.transpose() * weights) / total;
+  const Eigen::Vector3d b_bar = (target.transpose() * weights) / total;
+  const Eigen::Quaterniond q0(initial.rotation * axes);
+  double quaternion[4] = {q0.w(), q0.x(), q0.y(), q0.z()};
+  Eigen::Vector3d translation = (initial.Linear() * a_bar + initial.translation - b_bar) / unit;
+  Eigen::Vector3d log_stretch = (initial.stretch / g0).array().log().matrix();
+
+  ceres::Problem problem;
+  for (int i = 0; i < source.rows(); ++i) {
+    if (weights(i) == 0.0) continue;
+    const Eigen::Vector3d u = axes.transpose() * (source.row(i).transpose() - a_bar) * (g0 / unit);
+    const Eigen::Vector3d b = (target.row(i).transpose() - b_bar) / unit;
+    problem.AddResidualBlock(
+        StretchedPointToPlaneCost::Create(u, b, target_normals.row(i).transpose(), weights(i)),
+        nullptr, quaternion, translation.data(), log_stretch.data());
+  }
+  if (problem.NumResidualBlocks() == 0) return result;
+  problem.SetManifold(quaternion, new ceres::QuaternionManifold);
+
+  const ceres::Solver::Options solver_options = SolverOptions(options);
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  result.initial_cost = summary.initial_cost * unit * unit;
+  result.final_cost = summary.final_cost * unit * unit;
+  result.iterations = static_cast<int>(summary.iterations.size());
+  result.usable = summary.IsSolutionUsable();
+  if (!result.usable) return result;
+
+  StretchedSimilarity solved = initial;
+  solved.rotation = Eigen::Quaterniond(quaternion[0], quaternion[1], quaternion[2], quaternion[3])
+                        .normalized()
+                        .toRotationMatrix() *
+                    axes.transpose();
+  solved.stretch = g0 * log_stretch.array().exp().matrix();
+  solved.translation = b_bar + unit * translation - solved.Linear() * a_bar;
   result.target_from_source = solved;
   return result;
 }

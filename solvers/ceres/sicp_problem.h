@@ -69,4 +69,22 @@ SimilarityProblemResult SolveSimilarityProblem(const Points& source, const Point
                                                const Eigen::VectorXd& weights, const Sim3& initial,
                                                const SimilarityProblemOptions& options);
 
+// The stretched similarity of `initial` (its axes kept) minimising
+//   0.5 sum_i w_i (n_i . (R A diag(m) A^T a_i + t - b_i))^2
+// with Ceres, unbounded and without a loss: the twin of the closed form's
+// EstimateStretchedSimilarityPointToPlane (solvers/closed_form/umeyama.h). Normalised as
+// SolveSimilarityProblem (centroids, residual_unit, the initial stretches' geometric mean); of
+// `options` it reads residual_unit, max_num_iterations and the tolerances.
+struct StretchedSimilarityProblemResult {
+  StretchedSimilarity target_from_source;  // The initial pose if Ceres found nothing usable.
+  double initial_cost = 0.0;  // 0.5 sum_i w_i r_i^2 at the start and the end (target units^2).
+  double final_cost = 0.0;
+  int iterations = 0;
+  bool usable = false;
+};
+StretchedSimilarityProblemResult SolveStretchedSimilarityProblem(
+    const Points& source, const Points& target, const Points& target_normals,
+    const Eigen::VectorXd& weights, const StretchedSimilarity& initial,
+    const SimilarityProblemOptions& options);
+
 }  // namespace facefit

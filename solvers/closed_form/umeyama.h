@@ -23,6 +23,14 @@
 // is below `step_tolerance`. A stationary point of E is a fixed point of the damped iteration, so
 // iterated to convergence it reaches the same optimum as any other solver of E.
 //
+// Point-to-plane with axis stretches (StretchedSimilarity, geometry/sim3.h), A = axes fixed:
+//   minimise E(R, m, t) = sum_i w_i (n_i . (R A diag(m) A^T a_i + t - b_i))^2.
+// The same damped Gauss-Newton as above with nine unknowns: the rotation and shift as there, and
+// each stretch by e^sigma_k about the weighted centroid of the source,
+//   r_i(x) ~ ... + sum_k sigma_k m_k (n_i . R A e_k) (A^T (a_i - mu_a))_k,
+// and the stretches clamped after each step into the bounds, the largest at most max_stretch_ratio
+// times the smallest.
+//
 // Units: a_i in the source frame, b_i in the target frame; the result is target_from_source.
 
 #include <Eigen/Core>
@@ -79,6 +87,36 @@ bool EstimateSimilarityPointToPlane(const Points& source, const Points& target,
                                     const PointToPlaneSolveOptions& options,
                                     Sim3* target_from_source);
 
+struct StretchSolveOptions {
+  // Most Gauss-Newton steps, >= 1. Default 10.
+  int max_steps = 10;
+  // Stop when the step's size (as PointToPlaneSolveOptions') is below this, > 0. Default 1e-10.
+  double step_tolerance = 1e-10;
+  // Bounds of every stretch (target units per source unit). Default unbounded.
+  ScaleBounds bounds;
+  // The largest stretch is at most this times the smallest, >= 1 (1: a similarity). Default
+  // 1.5: faces differ from a template's proportions by ~10-15 % per axis (width, height, depth;
+  // bench-align's whole heads fitted 0.89-1.09 of their scale), so 1.5 only stops a runaway
+  // stretch along an axis the pairs hardly see.
+  double max_stretch_ratio = 1.5;
+
+  void Check() const;
+};
+
+// Weighted point-to-plane stretched similarity by damped Gauss-Newton from *target_from_source
+// (updated in place; its axes stay). Returns false as EstimateSimilarityPointToPlane does.
+bool EstimateStretchedSimilarityPointToPlane(const Points& source, const Points& target,
+                                             const Points& target_normals,
+                                             const Eigen::VectorXd& weights,
+                                             const StretchSolveOptions& options,
+                                             StretchedSimilarity* target_from_source);
+
+// The least-squares similarity over the rows of `points` (source frame, unit weights) of the map
+// `stretched`: argmin_{s,R,t} sum_i |s R p_i + t - stretched(p_i)|^2, the similarity that a
+// stretched pose means for these points. Returns false when the points are degenerate.
+bool NearestSimilarity(const StretchedSimilarity& stretched, const Points& points,
+                       Sim3* similarity);
+
 // 0.5 * sum_i w_i |s R a_i + t - b_i|^2 (target units squared).
 double PointToPointCost(const Points& source, const Points& target, const Eigen::VectorXd& weights,
                         const Sim3& target_from_source);
@@ -86,5 +124,10 @@ double PointToPointCost(const Points& source, const Points& target, const Eigen:
 // 0.5 * sum_i w_i (n_i . (s R a_i + t - b_i))^2 (target units squared).
 double PointToPlaneCost(const Points& source, const Points& target, const Points& target_normals,
                         const Eigen::VectorXd& weights, const Sim3& target_from_source);
+
+// 0.5 * sum_i w_i (n_i . (R A diag(m) A^T a_i + t - b_i))^2 (target units squared).
+double StretchedPointToPlaneCost(const Points& source, const Points& target,
+                                 const Points& target_normals, const Eigen::VectorXd& weights,
+                                 const StretchedSimilarity& target_from_source);
 
 }  // namespace facefit

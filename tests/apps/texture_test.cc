@@ -88,7 +88,9 @@ TEST(TextureCli, FitAndTextureCommandAgreeOnAnFrgcScan) {
   // The .ppm photo is converted for MeshLab and Blender and referenced from the .mtl.
   const Mesh textured = ReadMesh(c.dir + "/in_fit/textured.obj");
   EXPECT_EQ(fs::path(textured.texture_path).filename(), "scan_texture.png");
-  EXPECT_TRUE(textured.has_per_corner_uvs());
+  // Per corner where the fit crosses a seam between the photo's charts, else per vertex (the
+  // reader keeps one UV per vertex when its corners agree).
+  EXPECT_TRUE(textured.has_uvs());
   // The report's Texture section shows the scan, the fit textured by its atlas, and the atlas.
   const std::string html = testing::ReadFile(c.dir + "/run/report/index.html");
   for (const char* image : {"texture_scan.png", "texture_fit_atlas.png", "texture_atlas.png",

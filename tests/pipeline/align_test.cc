@@ -207,6 +207,40 @@ TEST(Align, MirrorStepPutsTheTemplatesPlaneOnTheFaces) {
   EXPECT_EQ(without.scan_mirror_accepted, 0.0);
 }
 
+// A face 8 % larger than the template along one of its axes and 6 % shallower along another:
+// the stretch step recovers the stretches and so the stretched face's nearest similarity (the
+// least-squares similarity of the template's vertices onto the scan's, the truth of bench-align's
+// head set), which a similarity fitted to the surface misses.
+TEST(Align, StretchStepRecoversTheNearestSimilarityOfAStretchedFace) {
+  const Mesh& tmpl = testing::SmallFaceTemplate();
+  const Sim3 similarity = Similarity(3.0, 15.0, {0.2, 1, 0.3}, {20.0, -5.0, 300.0});
+  Mesh scan = tmpl;
+  scan.positions = similarity.Apply(tmpl.positions);
+  const Eigen::Matrix3d axes = Align(tmpl, scan, SicpOptions()).stretched.axes;
+  EXPECT_NEAR(axes.determinant(), 1.0, 1e-12);
+  StretchedSimilarity truth = StretchedSimilarity::FromSim3(similarity, axes);
+  truth.stretch = similarity.scale * Eigen::Vector3d(1.08, 0.94, 1.03);
+  scan.positions = truth.Apply(tmpl.positions);
+  Sim3 nearest;
+  ASSERT_TRUE(NearestSimilarity(truth, tmpl.positions, &nearest));
+
+  const AlignResult result = Align(tmpl, scan, SicpOptions());
+  EXPECT_TRUE(result.converged) << result.warning;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(result.stretched.stretch(k) / truth.stretch(k), 1.0, 2e-3) << k;
+  }
+  const PoseError error = Error(nearest, result.scan_from_template, tmpl);
+  EXPECT_LT(error.rotation_deg, 0.1);
+  EXPECT_LT(error.scale, 1e-3);
+  EXPECT_LT(error.translation, 1e-3);
+
+  SicpOptions options;
+  options.stretch = false;
+  const AlignResult without = Align(tmpl, scan, options);
+  EXPECT_EQ(without.stretched.stretch, Eigen::Vector3d::Constant(without.scan_from_template.scale));
+  EXPECT_GT(Error(nearest, without.scan_from_template, tmpl).scale, 5.0 * error.scale);
+}
+
 // LandmarkStart is the least-squares similarity of the landmark pairs: exact for exact ones.
 TEST(LandmarkStart, RecoversAKnownSimilarity) {
   const Mesh& tmpl = testing::SmallFaceTemplate();
@@ -328,6 +362,9 @@ TEST(SicpOptions, CheckNamesTheBadField) {
   options = SicpOptions();
   options.max_iterations = 0;
   EXPECT_INPUT_ERROR(options.Check(), "max_iterations");
+  options = SicpOptions();
+  options.stretch_max_ratio = 0.9;
+  EXPECT_INPUT_ERROR(options.Check(), "stretch_max_ratio");
   EXPECT_THROW(ParseSicpSolver("lm", "--solver"), InputError);
   EXPECT_EQ(ParseSicpResidual("point_to_plane", "r"), SicpResidual::kPointToPlane);
 }

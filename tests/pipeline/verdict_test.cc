@@ -39,7 +39,8 @@ TEST(JudgeFit, TheTemplateOnItselfIsOk) {
   for (const bool c : judged.core) core += c;
   EXPECT_GT(core, 0);
   EXPECT_LT(core, tmpl.num_vertices());
-  const FitVerdict verdict = JudgeFit(tmpl, judged, pose, fit, "", options);
+  const FitVerdict verdict =
+      JudgeFit(tmpl, judged, StretchedSimilarity::FromSim3(pose), fit, "", options);
   EXPECT_TRUE(verdict.ok) << (verdict.reasons.empty() ? "" : verdict.reasons.front());
   // Boundary vertices pair with the scan's boundary, which the fit rejects.
   EXPECT_GT(verdict.accepted_fraction, 0.9);
@@ -91,7 +92,7 @@ TEST(JudgeFit, ASceneWithoutAFaceIsSuspect) {
   for (const Mesh* scan : {&sphere, &plane}) {
     const AlignResult align = Align(tmpl, *scan, SicpOptions());
     const FitResult fit = Fit(tmpl, *scan, align.scan_from_template, QuickFit());
-    const FitVerdict verdict = JudgeFit(tmpl, judged, align.scan_from_template, fit, align.warning, options);
+    const FitVerdict verdict = JudgeFit(tmpl, judged, align.stretched, fit, align.warning, options);
     EXPECT_FALSE(verdict.ok) << (scan == &sphere ? "sphere" : "plane") << ": deformation "
                              << verdict.deformation << ", drift " << verdict.pose_drift;
     EXPECT_FALSE(verdict.reasons.empty());

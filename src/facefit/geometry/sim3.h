@@ -45,6 +45,43 @@ struct Sim3 {
   Points Rotate(const Points& directions) const { return directions * rotation.transpose(); }
 };
 
+// A similarity whose scale differs along three orthonormal axes of frame a (another person's
+// face is wider, longer or deeper than a template by different amounts):
+//   p_b = rotation * axes * diag(stretch) * axes^T * p_a + translation.
+struct StretchedSimilarity {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // Proper rotation, det = +1.
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();      // Columns: orthonormal, frame a.
+  Eigen::Vector3d stretch = Eigen::Vector3d::Ones();       // Scale along each axis, > 0.
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+
+  // The similarity as a stretched one with equal stretches along `axes`.
+  static StretchedSimilarity FromSim3(const Sim3& pose,
+                                      const Eigen::Matrix3d& axes = Eigen::Matrix3d::Identity()) {
+    StretchedSimilarity stretched;
+    stretched.rotation = pose.rotation;
+    stretched.axes = axes;
+    stretched.stretch = Eigen::Vector3d::Constant(pose.scale);
+    stretched.translation = pose.translation;
+    return stretched;
+  }
+  Eigen::Matrix3d Linear() const {
+    return rotation * axes * stretch.asDiagonal() * axes.transpose();
+  }
+  // The geometric mean of the stretches: the scale the lengths of rejection rules follow.
+  double MeanScale() const { return std::cbrt(stretch.prod()); }
+  Points Apply(const Points& points) const {
+    Points out = points * Linear().transpose();
+    out.rowwise() += translation.transpose();
+    return out;
+  }
+  // Normals map by the inverse transpose of the linear part, then have unit length again.
+  Points ApplyToNormals(const Points& normals) const {
+    const Eigen::Matrix3d inverse_transpose =
+        rotation * axes * stretch.cwiseInverse().asDiagonal() * axes.transpose();
+    return (normals * inverse_transpose.transpose()).rowwise().normalized();
+  }
+};
+
 // Angle in degrees of the rotation a.transpose() * b.
 inline double RotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   const double c = std::clamp((((a.transpose() * b).trace()) - 1.0) / 2.0, -1.0, 1.0);

@@ -4,6 +4,7 @@
 
 #include <glog/logging.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -52,6 +53,15 @@ Points Rows(const Points& points, const std::vector<int>& indices) {
   Points out(static_cast<int>(indices.size()), 3);
   for (size_t k = 0; k < indices.size(); ++k) out.row(k) = points.row(indices[k]);
   return out;
+}
+
+// The similarity of a stretched one with equal stretches (any axes).
+Sim3 SimilarityOf(const StretchedSimilarity& pose) {
+  Sim3 similarity;
+  similarity.scale = pose.stretch(0);
+  similarity.rotation = pose.rotation;
+  similarity.translation = pose.translation;
+  return similarity;
 }
 
 // The triangles of `scan` with a vertex near the points `near` (#N by 3): in a cell of edge
@@ -136,8 +146,9 @@ struct Scene {
 // Pairs at `pose`: sampled template vertices to the scan surface, and (symmetric) scan cloud
 // points around the template to the template surface.
 PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_sample,
-                       const Sim3& pose, const SicpOptions& options) {
-  const double h = pose.scale * scene.tmpl.radius;
+                       const StretchedSimilarity& pose, const SicpOptions& options) {
+  const double scale = pose.MeanScale();
+  const double h = scale * scene.tmpl.radius;
   PairOptions pair_options;
   pair_options.max_normal_angle_deg = options.reject_normal_angle_deg;
   pair_options.reject_scan_boundary = options.reject_boundary;
@@ -146,14 +157,15 @@ PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_samp
 
   const Points source = Rows(scene.tmpl.positions, template_sample);
   const Points moved = pose.Apply(source);
-  const Pairs forward = FindPairs(moved, pose.Rotate(Rows(scene.tmpl.normals, template_sample)),
-                                  {}, scene.scan, pair_options);
+  const Pairs forward =
+      FindPairs(moved, pose.ApplyToNormals(Rows(scene.tmpl.normals, template_sample)), {},
+                scene.scan, pair_options);
 
   Pairs backward;
   Points backward_targets, backward_normals;
   if (scene.template_surface != nullptr) {
     // Scan points near the template: within 2.5 h of its centroid (its vertices reach ~2 h).
-    const Eigen::Vector3d centre = pose * scene.tmpl.centroid;
+    const Eigen::Vector3d centre = pose.Linear() * scene.tmpl.centroid + pose.translation;
     // The same scan points from one iteration to the next (the first of the fixed random order
     // that fall near), so the RMS does not jitter with the sample and the tolerance test means
     // something. Walking that order stops after about #sample / (fraction near) points.
@@ -169,10 +181,12 @@ PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_samp
     std::sort(chosen.begin(), chosen.end());
     backward_targets = Rows(scene.cloud.positions(), chosen);
     backward_normals = Rows(scene.cloud.normals(), chosen);
-    // In the template's frame the closest point is the same (a similarity keeps closeness).
-    const Sim3 template_from_scan = pose.Inverse();
+    // In the template's frame the closest point is the same, as a similarity keeps closeness (a
+    // stretch does not: stretch stages pair template to scan only).
+    CHECK(pose.stretch.isConstant(pose.stretch(0))) << "scan-to-template pairs of a stretched pose";
+    const Sim3 template_from_scan = SimilarityOf(pose).Inverse();
     PairOptions back_options = pair_options;
-    back_options.max_distance = pair_options.max_distance / pose.scale;
+    back_options.max_distance = pair_options.max_distance / scale;
     // Scan points beyond the face (neck, hair, shoulders) meet the template at its boundary;
     // those pairs are always rejected, whatever reject_boundary says.
     back_options.reject_scan_boundary = true;
@@ -200,7 +214,7 @@ PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_samp
     set.target.row(nf + j) = backward_targets.row(j);
     set.normal.row(nf + j) = backward_normals.row(j);
     set.weight(nf + j) = backward.weight(j);
-    const double d = backward.distance(j) * pose.scale;
+    const double d = backward.distance(j) * scale;
     if (backward.weight(j) > 0.0) sum2 += d * d;
   }
   set.accepted = forward.NumAccepted() + backward.NumAccepted();
@@ -247,6 +261,38 @@ MirrorPlaneResult ScanMirrorPlane(const Scene& scene, const std::vector<int>& te
                         Rows(pairs.target_normal, accepted), start, plane_options);
 }
 
+// The pairs' weights times the loss's, at the residuals of the source points moved to `moved`:
+// the closed form's loss by one reweighting per iteration (IRLS across SICP iterations).
+Eigen::VectorXd RobustWeights(const PairSet& pairs, const Points& moved, bool point_to_plane,
+                              const SicpOptions& options, double h) {
+  Eigen::VectorXd weights = pairs.weight;
+  const std::unique_ptr<ceres::LossFunction> loss =
+      CreateLoss(options.loss, options.loss_scale, "loss");
+  if (loss == nullptr) return weights;
+  const Points residual = moved - pairs.target;
+  for (int i = 0; i < weights.size(); ++i) {
+    if (weights(i) == 0.0) continue;
+    const double r =
+        point_to_plane ? residual.row(i).dot(pairs.normal.row(i)) : residual.row(i).norm();
+    weights(i) *= LossWeight(loss.get(), weights(i) * r * r / (h * h));
+  }
+  return weights;
+}
+
+// One stretched-similarity solve over fixed pairs (closed-form point-to-plane; SicpOptions::
+// stretch). Returns false when the solver found the problem degenerate.
+bool SolveStretch(const PairSet& pairs, const SicpOptions& options, const ScaleBounds& bounds,
+                  double h, StretchedSimilarity* pose) {
+  StretchSolveOptions solve;
+  solve.max_steps = 3;
+  solve.bounds = bounds;
+  solve.max_stretch_ratio = options.stretch_max_ratio;
+  return EstimateStretchedSimilarityPointToPlane(
+      pairs.source, pairs.target, pairs.normal,
+      RobustWeights(pairs, pose->Apply(pairs.source), /*point_to_plane=*/true, options, h), solve,
+      pose);
+}
+
 // One similarity solve over fixed pairs; with `keep_plane` (closed-form point-to-plane only) the
 // pose keeps that plane of the scan where it is. Returns false when the solver found the problem
 // degenerate.
@@ -274,19 +320,8 @@ bool SolvePose(const PairSet& pairs, const SicpOptions& options, const ScaleBoun
     *pose = result.target_from_source;
     return true;
   }
-  // Closed form: the loss by one reweighting per iteration (IRLS across SICP iterations).
-  Eigen::VectorXd weights = pairs.weight;
-  const std::unique_ptr<ceres::LossFunction> loss =
-      CreateLoss(options.loss, options.loss_scale, "loss");
-  if (loss != nullptr) {
-    const Points residual = pose->Apply(pairs.source) - pairs.target;
-    for (int i = 0; i < weights.size(); ++i) {
-      if (weights(i) == 0.0) continue;
-      const double r = point_to_plane ? residual.row(i).dot(pairs.normal.row(i))
-                                      : residual.row(i).norm();
-      weights(i) *= LossWeight(loss.get(), weights(i) * r * r / (h * h));
-    }
-  }
+  const Eigen::VectorXd weights =
+      RobustWeights(pairs, pose->Apply(pairs.source), point_to_plane, options, h);
   if (point_to_plane) {
     PointToPlaneSolveOptions solve;
     solve.max_steps = 3;
@@ -311,69 +346,89 @@ constexpr int kMirrorRounds = 2;
 
 struct StageResult {
   Sim3 pose;
+  // The stage's stretched pose: `pose` with equal stretches, but for a stretch stage, whose
+  // `pose` is its nearest similarity over the template's vertices.
+  StretchedSimilarity stretched;
   std::vector<SicpIterationReport> history;
   bool converged = false;
   bool failed = false;  // Diverged or a degenerate solve (the pose is the last good one).
   std::string warning;
 };
 
-// SICP iterations from `start` on the exact scan surface.
+// Iterations back that the convergence test compares the RMS with (SicpOptions::tolerance). A
+// whole head's stretch step can settle into a 12-iteration cycle (scale within 2e-4, turns of
+// 0.01 degrees) that a shorter memory runs to max_iterations.
+constexpr size_t kCycleMemory = 16;
+
+// SICP iterations from `start` on the exact scan surface; with `stretch_axes`, of a stretched
+// similarity along those axes (SicpOptions::stretch) instead of a similarity.
 StageResult RunSicp(const Scene& scene, const std::vector<int>& template_sample, const Sim3& start,
                     const ScaleBounds& bounds, const MirrorPlane* keep_plane,
-                    const SicpOptions& options) {
+                    const Eigen::Matrix3d* stretch_axes, const SicpOptions& options) {
   StageResult stage;
-  stage.pose = start;
+  StretchedSimilarity& pose = stage.stretched;
+  pose = StretchedSimilarity::FromSim3(
+      start, stretch_axes != nullptr ? *stretch_axes : Eigen::Matrix3d::Identity());
   const int min_pairs = std::max(10, static_cast<int>(0.02 * template_sample.size()));
   for (int k = 0; k < options.max_iterations; ++k) {
-    const double h = stage.pose.scale * scene.tmpl.radius;
-    const PairSet pairs =
-        FindAlignPairs(scene, template_sample, stage.pose, options);
+    const double h = pose.MeanScale() * scene.tmpl.radius;
+    const PairSet pairs = FindAlignPairs(scene, template_sample, pose, options);
     SicpIterationReport report;
     report.rms = pairs.rms;
     report.accepted = pairs.accepted;
     report.pairs = static_cast<int>(pairs.weight.size());
+    report.scale = pose.MeanScale();
     if (pairs.accepted < min_pairs) {
       stage.warning = "only " + std::to_string(pairs.accepted) + " of " +
                       std::to_string(report.pairs) +
                       " pairs accepted at iteration " + std::to_string(k) +
                       ": the template lies off the scan (diverged)";
       stage.failed = true;
-      report.scale = stage.pose.scale;
       stage.history.push_back(report);
-      return stage;
+      break;
     }
-    // Converged when the RMS barely changed from either of the last two iterations: the second
-    // catches the two-state cycles of a pair switching in and out of a rejection rule.
+    // Converged when the RMS barely changed from one of the last kCycleMemory iterations: all
+    // but the last catch the cycles of pairs switching in and out of a rejection rule.
     bool converged = false;
-    for (size_t back = 1; back <= 2 && back <= stage.history.size(); ++back) {
+    for (size_t back = 1; back <= kCycleMemory && back <= stage.history.size(); ++back) {
       const double previous = stage.history[stage.history.size() - back].rms;
       converged = converged ||
                   (previous > 0.0 && std::abs(pairs.rms - previous) / previous < options.tolerance);
     }
     if (converged) {
-      report.scale = stage.pose.scale;
       stage.history.push_back(report);
       stage.converged = true;
       break;
     }
-    Sim3 next = stage.pose;
-    if (!SolvePose(pairs, options, bounds, h, keep_plane, &next) || !next.rotation.allFinite() ||
-        !next.translation.allFinite() || !(next.scale > 0.0) || !std::isfinite(next.scale)) {
+    StretchedSimilarity next = pose;
+    bool solved = false;
+    if (stretch_axes != nullptr) {
+      solved = SolveStretch(pairs, options, bounds, h, &next);
+    } else {
+      Sim3 similarity = SimilarityOf(pose);
+      solved = SolvePose(pairs, options, bounds, h, keep_plane, &similarity);
+      next = StretchedSimilarity::FromSim3(similarity, pose.axes);
+    }
+    if (!solved || !next.rotation.allFinite() || !next.translation.allFinite() ||
+        !(next.stretch.minCoeff() > 0.0) || !next.stretch.allFinite()) {
       stage.warning = "the similarity solve failed at iteration " + std::to_string(k) +
                       " (degenerate pairs)";
       stage.failed = true;
-      report.scale = stage.pose.scale;
       stage.history.push_back(report);
-      return stage;
+      break;
     }
-    report.scale = next.scale;
-    report.rotation_step_deg = RotationAngleDeg(stage.pose.rotation, next.rotation);
+    report.scale = next.MeanScale();
+    report.rotation_step_deg = RotationAngleDeg(pose.rotation, next.rotation);
     stage.history.push_back(report);
-    stage.pose = next;
+    pose = next;
   }
-  if (!stage.converged) {
+  if (!stage.converged && !stage.failed) {
     stage.warning = "no convergence in " + std::to_string(options.max_iterations) +
                     " iterations (relative RMS change still above " + Str(options.tolerance) + ")";
+  }
+  stage.pose = SimilarityOf(pose);
+  if (stretch_axes != nullptr && !NearestSimilarity(pose, scene.tmpl.positions, &stage.pose)) {
+    stage.pose = start;
   }
   return stage;
 }
@@ -403,6 +458,26 @@ std::string ScaleWarning(const Sim3& start, const StageResult& stage, const Sicp
 }
 
 }  // namespace
+
+Eigen::Matrix3d TemplateStretchAxes(const Points& template_positions,
+                                    const MirrorPlane* mirror_plane) {
+  const Eigen::RowVector3d centroid = template_positions.colwise().mean();
+  const Points centred = template_positions.rowwise() - centroid;
+  const Eigen::Matrix3d covariance = centred.transpose() * centred;
+  Eigen::Matrix3d axes;
+  if (mirror_plane != nullptr) {
+    // The principal axes within the plane, whose normal is the third axis.
+    const Eigen::Vector3d normal = mirror_plane->normal.normalized();
+    const Eigen::Matrix3d within = Eigen::Matrix3d::Identity() - normal * normal.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> in_plane(within * covariance * within);
+    // Eigenvalues ascend; the smallest (~0) belongs to the normal.
+    axes << in_plane.eigenvectors().col(2), in_plane.eigenvectors().col(1), normal;
+  } else {
+    axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(covariance).eigenvectors();
+  }
+  if (axes.determinant() < 0.0) axes.col(2) = -axes.col(2);
+  return axes;
+}
 
 SicpInit ParseSicpInit(const std::string& name, const std::string& where) {
   if (name == "centroid") return SicpInit::kCentroid;
@@ -477,6 +552,13 @@ void SicpOptions::Check() const {
                   Str(reject_distance));
   }
   if (sample < 0) ThrowExpected(where + "sample", ">= 0 (0 = all vertices)", std::to_string(sample));
+  if (stretch_sample < 0) {
+    ThrowExpected(where + "stretch_sample", ">= 0 (0 = all vertices)",
+                  std::to_string(stretch_sample));
+  }
+  if (!(stretch_max_ratio >= 1.0 && stretch_max_ratio <= 4.0)) {
+    ThrowExpected(where + "stretch_max_ratio", "a value in [1, 4]", Str(stretch_max_ratio));
+  }
   if (!(mirror_min_turn_deg >= 0.0 && mirror_min_turn_deg <= 90.0)) {
     ThrowExpected(where + "mirror_min_turn_deg", "an angle in [0, 90] degrees",
                   Str(mirror_min_turn_deg));
@@ -594,7 +676,7 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   ScaleBounds bounds;
   bounds.min_scale = options.min_scale_ratio * start.scale;
   bounds.max_scale = options.max_scale_ratio * start.scale;
-  StageResult stage = RunSicp(scene, template_sample, start, bounds, nullptr, options);
+  StageResult stage = RunSicp(scene, template_sample, start, bounds, nullptr, nullptr, options);
   if (options.mirror && template_surface != nullptr && !stage.failed &&
       options.solver == SicpSolver::kClosedForm && options.residual == SicpResidual::kPointToPlane) {
     result.template_mirror = TemplateMirrorPlane(template_mesh, *template_surface, options.sample);
@@ -616,14 +698,44 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
         // asymmetric expression tilts it by a few tenths of a degree): keep its pose.
         if (round == 0 && turn_deg < options.mirror_min_turn_deg) break;
         StageResult next =
-            RunSicp(scene, template_sample, snapped, bounds, &scan_plane.plane, options);
+            RunSicp(scene, template_sample, snapped, bounds, &scan_plane.plane, nullptr, options);
         next.history.insert(next.history.begin(), stage.history.begin(), stage.history.end());
         stage = std::move(next);
         if (stage.failed) break;
       }
     }
   }
+  // The stretch step refines a converged similarity; a failed or doubtful one keeps its warning.
+  if (options.stretch && stage.converged && ScaleWarning(start, stage, options).empty() &&
+      options.estimate_scale && options.solver == SicpSolver::kClosedForm &&
+      options.residual == SicpResidual::kPointToPlane) {
+    const Eigen::Matrix3d axes = TemplateStretchAxes(
+        template_mesh.positions,
+        result.template_mirror.usable && result.template_mirror.accepted_fraction >= 0.5
+            ? &result.template_mirror.plane
+            : nullptr);
+    // Template-to-scan pairs only: the scan-to-template ones keep a similarity from shrinking
+    // into part of the face, but this stage starts from a converged similarity, and a stretched
+    // template's closest points are not the template's. On bench-align's 32 whole heads (pose
+    // penalty median / worst, SICP's 1000 vertices) 0.20 / 0.97 mm against 0.33 / 1.41 with
+    // them.
+    const Scene template_to_scan{tmpl, *scan_surface, nullptr, cloud, cloud_by_rank};
+    StageResult next = RunSicp(
+        template_to_scan, RandomSubset(tmpl.positions.rows(), options.stretch_sample, options.seed),
+        stage.pose, bounds, nullptr, &axes, options);
+    VLOG(1) << "stretch step: stretches " << next.stretched.stretch.transpose() / next.pose.scale
+            << " of the nearest similarity's scale " << next.pose.scale
+            << " along the template's axes\n"
+            << axes << "\nafter " << next.history.size() << " iterations";
+    if (next.failed) {
+      VLOG(1) << "stretch step: " << next.warning << "; keeping the similarity";
+    } else {
+      next.history.insert(next.history.begin(), stage.history.begin(), stage.history.end());
+      stage = std::move(next);
+    }
+  }
   result.scan_from_template = stage.pose;
+  result.stretched = stage.stretched;
   result.history = stage.history;
   for (const SicpIterationReport& report : stage.history) result.rms_history.push_back(report.rms);
   result.iterations = static_cast<int>(stage.history.size());

@@ -33,10 +33,18 @@
 //    iteration; those meeting the template's boundary, i.e. neck, hair, shoulders, are always
 //    rejected); the rejection rules; then one similarity solve (closed form or Ceres,
 //    point-to-point or point-to-plane, any robust loss of solvers/ceres/loss_registry.h), until
-//    the relative change of the RMS falls below `tolerance`.
+//    the RMS comes within `tolerance` of one of the last iterations'.
 // 3. Mirror step (`mirror`): the scan's bilateral symmetry plane (mirror_plane.h) pins yaw,
 //    roll and the left-right offset; SICP goes on with steps that keep the template's plane on
 //    it (see SicpOptions::mirror).
+//
+// 4. Stretch step (`stretch`): SICP steps of a stretched similarity (geometry/sim3.h), whose
+//    scale differs along the template's own axes (TemplateStretchAxes), since another person's
+//    face is wider, longer or deeper than the template by different amounts; a similarity fitted
+//    to its surface takes the scale of whichever axis its normals see most. Template-to-scan
+//    pairs only (a stretch does not keep closest points). The result is the stretched pose's
+//    nearest similarity over the template's vertices (NearestSimilarity): the similarity that
+//    best maps the template's vertices where the stretched pose puts them.
 //
 // Units: every length option is relative to the "template size" h = s * r_T, where r_T is the
 // RMS distance of the template's vertices from their centroid (template units) and s the current
@@ -94,9 +102,9 @@ struct SicpOptions {
   double loss_scale = 0.05;
   // Most SICP iterations of the final stage, >= 1. Default 50.
   int max_iterations = 50;
-  // Stop when |rms_k - rms_j| / rms_j < tolerance for j = k-1 or j = k-2, rms_k being the RMS
-  // pair distance (accepted pairs, scan units) found at iteration k; j = k-2 ends the two-state
-  // cycles of a pair switching in and out of a rejection rule. >= 0. Default 1e-4.
+  // Stop when |rms_k - rms_j| / rms_j < tolerance for one j in k-16 .. k-1, rms_k being the RMS
+  // pair distance (accepted pairs, scan units) found at iteration k; j < k-1 ends the cycles of
+  // pairs switching in and out of a rejection rule. >= 0. Default 1e-4.
   double tolerance = 1e-4;
   // Scale bounds relative to the starting scale s_start (ICPBS): the scale stays in
   // [min_scale_ratio, max_scale_ratio] * s_start. 0 < min <= 1 <= max. Default 0.5, 2.
@@ -139,6 +147,20 @@ struct SicpOptions {
   // smile 0.38 (its plane fit tilted by the smile, and constraining to it cost 0.45 mm of fit
   // error); on whole heads of other people it ends 1-5 degrees off.
   double mirror_min_turn_deg = 0.5;
+  // The stretch step (see the top of this file): after SICP and the mirror step, SICP steps of
+  // a similarity with a stretch per template axis, ending at its nearest similarity. Needs the
+  // closed-form point-to-plane solver and estimate_scale; skipped otherwise. On whole heads of
+  // other people (bench-align's head set) the scale came within 1-2 % of the least-squares truth
+  // where SICP's was up to 8 % off. Default true.
+  bool stretch = true;
+  // The stretch step's largest stretch is at most this times its smallest ([1, 4];
+  // StretchSolveOptions::max_stretch_ratio). Default 1.5.
+  double stretch_max_ratio = 1.5;
+  // Template vertices per stretch-step iteration, drawn once with `seed` (a superset of
+  // `sample`'s); 0 uses all of them. >= 0. Default 3000: on bench-align's 32 whole heads 1000
+  // left one rotation error over 2 degrees (2.24) and 3000 none (worst 1.95), for the same pose
+  // penalty (median 0.20 mm either way, worst 0.97 and 0.95).
+  int stretch_sample = 3000;
 
   // Throws InputError naming the field and its valid range when a value is out of range.
   void Check() const;
@@ -164,7 +186,7 @@ struct AlignResult {
   // rms_history[k] = SicpIterationReport::rms of iteration k (the paper's Figure 1).
   std::vector<double> rms_history;
   std::vector<SicpIterationReport> history;
-  int iterations = 0;       // SICP iterations, the mirror step's included.
+  int iterations = 0;       // SICP iterations, the mirror and stretch steps' included.
   bool converged = false;   // Tolerance reached and no warning.
   std::string warning;      // Empty, or why the result is not to be trusted (scale collapse...).
   double seconds = 0.0;     // Wall time of Align, including the surface index build.
@@ -184,7 +206,17 @@ struct AlignResult {
   // aligned template that the scan's plane maps onto the scan (0 when not estimated).
   MirrorPlaneResult template_mirror;
   double scan_mirror_accepted = 0.0;
+  // SicpOptions::stretch: the stretch step's pose (template axes, stretches in scan units per
+  // template unit), of which scan_from_template is the nearest similarity; equal stretches of
+  // scan_from_template's scale when the step did not run.
+  StretchedSimilarity stretched;
 };
+
+// The axes a template is stretched along (columns, right-handed): with a mirror plane, its two
+// principal axes within the plane (largest spread first) and the plane's normal; without, its
+// principal axes. For a face: its vertical and front-back axes, and its left-right one.
+Eigen::Matrix3d TemplateStretchAxes(const Points& template_positions,
+                                    const MirrorPlane* mirror_plane);
 
 // Aligns `template_mesh` (any units) to `scan` (any units). Both need triangles. Throws
 // InputError for invalid options or meshes without triangles; numerical trouble (scale collapse,

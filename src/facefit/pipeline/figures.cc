@@ -38,7 +38,19 @@ nlohmann::json AlignResultToJson(const AlignResult& result) {
   json["inlier_fraction"] = result.inlier_fraction;
   json["template_radius"] = result.template_radius;
   json["hypotheses"] = result.hypotheses;
+  json["stretch"] = StretchJson(result);
   return json;
+}
+
+nlohmann::json StretchJson(const AlignResult& result) {
+  nlohmann::json axes = nlohmann::json::array();
+  nlohmann::json stretches = nlohmann::json::array();
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d axis = result.stretched.axes.col(k);
+    axes.push_back({axis.x(), axis.y(), axis.z()});
+    stretches.push_back(result.stretched.stretch(k) / result.scan_from_template.scale);
+  }
+  return {{"axes", axes}, {"stretches", stretches}};
 }
 
 nlohmann::json FitResultToJson(const FitResult& result) {

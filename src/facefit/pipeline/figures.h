@@ -27,8 +27,12 @@ namespace facefit {
 // io/transform_json.h), "initial_scan_from_template", "rms_history", "history" (per iteration:
 // rms, accepted, pairs, scale, rotation_step_deg), "iterations", "converged", "warning",
 // "seconds", "index_seconds", "search_seconds", "inlier_fraction", "template_radius",
-// "hypotheses". Lengths in scan units.
+// "hypotheses", "stretch" (StretchJson). Lengths in scan units.
 nlohmann::json AlignResultToJson(const AlignResult& result);
+
+// The stretch step's pose (AlignResult::stretched): "axes" (three unit vectors, template frame)
+// and "stretches" (the scale along each, over the nearest similarity's scale).
+nlohmann::json StretchJson(const AlignResult& result);
 
 // fit.json: "stages" (per stage: stage, ks, kb, kc, iterations, rms, accepted_fraction, energy,
 // shell_energy, fit_energy, seconds, solver_iterations), "rms", "accepted_fraction",

@@ -84,7 +84,7 @@ VerdictTemplate MakeVerdictTemplate(const Mesh& template_mesh, const VerdictOpti
 }
 
 FitVerdict JudgeFit(const Mesh& template_mesh, const VerdictTemplate& judged,
-                    const Sim3& scan_from_template, const FitResult& fit,
+                    const StretchedSimilarity& aligned, const FitResult& fit,
                     const std::string& alignment_warning, const VerdictOptions& options) {
   options.Check();
   const int n = template_mesh.num_vertices();
@@ -115,15 +115,20 @@ FitVerdict JudgeFit(const Mesh& template_mesh, const VerdictTemplate& judged,
     ++mirrored;
   }
   verdict.asymmetry = mirrored > 0 ? std::abs(left - right) / (mirrored * h) : 0.0;
-  Sim3 fit_pose = scan_from_template;
-  if (EstimateSimilarityPointToPoint(template_mesh.positions, fit.fitted.positions, weights,
+  // The alignment's similarity over the same accepted vertices: a stretched pose means a
+  // different similarity for another part of the face.
+  Sim3 aligned_pose, fit_pose;
+  if (EstimateSimilarityPointToPoint(template_mesh.positions,
+                                     aligned.Apply(template_mesh.positions), weights, ScaleBounds(),
+                                     /*estimate_scale=*/true, &aligned_pose) &&
+      EstimateSimilarityPointToPoint(template_mesh.positions, fit.fitted.positions, weights,
                                      ScaleBounds(), /*estimate_scale=*/true, &fit_pose)) {
     const Points at_fit = fit_pose.Apply(template_mesh.positions);
     verdict.pose_drift =
-        (at_fit - scan_from_template.Apply(template_mesh.positions)).rowwise().norm().mean() / h;
+        (at_fit - aligned_pose.Apply(template_mesh.positions)).rowwise().norm().mean() / h;
     verdict.deformation = (fit.fitted.positions - at_fit).rowwise().norm().mean() / h;
-    verdict.drift_rotation_deg = RotationAngleDeg(fit_pose.rotation, scan_from_template.rotation);
-    verdict.drift_scale = fit_pose.scale / scan_from_template.scale - 1.0;
+    verdict.drift_rotation_deg = RotationAngleDeg(fit_pose.rotation, aligned_pose.rotation);
+    verdict.drift_scale = fit_pose.scale / aligned_pose.scale - 1.0;
   } else {
     verdict.pose_drift = verdict.deformation = std::numeric_limits<double>::infinity();
   }

@@ -18,8 +18,10 @@
 //                       of h is not suspect);
 //   pose drift          mean motion / h of the template's vertices between the fit's pose (the
 //                       similarity that best maps the template onto the fitted vertices, over
-//                       accepted ones) and the pose the fit started from: the fit had to carry a
-//                       rotation, scale or shift that the alignment got wrong;
+//                       accepted ones) and the alignment's (its similarity over the same
+//                       vertices, which for a stretched pose differs from the one the fit
+//                       started from): the fit had to carry a rotation, scale or shift that the
+//                       alignment got wrong;
 //   deformation         mean distance / h of the fitted vertices from that similarity of the
 //                       template: how far the face is from the template's shape (a sphere, a
 //                       plane or a torso needs far more than any face);
@@ -39,20 +41,21 @@ namespace facefit {
 
 struct VerdictOptions {
   // Bounds of the measures in the file comment; a measure beyond its bound is a reason. The
-  // defaults sit just outside what bench-align's 32 whole heads and 32 face-only captures gave
-  // with a pose penalty under 1 mm and the default fit (accepted 0.50-0.59, rms 0.0019-0.0048 h,
-  // core 0.56-0.74, pose drift <= 0.035 h but three of 42 at 0.037-0.062, deformation
-  // 0.029-0.079), with room for noisier scanners (rms) and smaller scans (coverage): they catch
-  // gross failures, not every pose off by a degree. (A longer fit carries more of a wrong
-  // similarity: the 5 x 5 schedule's fits stayed under 0.03 h.) The deformation bound leaves
-  // room for strong expressions (an ICT head with its jaw wide open: 0.084-0.089 h) below a
-  // sphere's and a plane's (0.13 and 0.14 h); on the 64 bench cases every fit over 0.08 h is
-  // flagged by its pose drift too.
+  // defaults sit outside what bench-align's 32 whole heads and 32 face-only captures gave with a
+  // pose penalty under 1 mm and the default alignment and fit (63 fits: accepted 0.47-0.59, rms
+  // 0.0018-0.0062 h, core 0.56-0.76, pose drift 0.004-0.032 h, deformation 0.029-0.103), with
+  // room for noisier scanners (rms) and smaller scans (coverage): they catch gross failures, not
+  // every pose off by a degree. The pose drift bound also leaves room for faces much deeper than
+  // the template, whose fits stay nearer the template's proportions than the stretched pose
+  // (the test suite's synthetic face, 14 % deeper: 0.039-0.047 h, well fitted); the one gross
+  // failure of the 64 drifted 0.096 h. The deformation bound leaves room for strong expressions
+  // (an ICT head with its jaw wide open: 0.084-0.089 h) below a sphere's and a plane's (0.13 and
+  // 0.14 h).
   double min_accepted_fraction = 0.4;  // In [0, 1].
   double max_rms = 0.01;               // Over h, >= 0.
   double min_core_coverage = 0.5;      // In [0, 1].
   double max_asymmetry = 0.002;        // Over h, >= 0.
-  double max_pose_drift = 0.035;       // Over h, >= 0.
+  double max_pose_drift = 0.05;        // Over h, >= 0.
   double max_deformation = 0.11;       // Over h, >= 0.
   // The core: vertices off every boundary whose edge-path distance to the outer boundary loop
   // (the longest) is at least this fraction of the largest such distance. In (0, 1).
@@ -91,10 +94,11 @@ struct VerdictTemplate {
 VerdictTemplate MakeVerdictTemplate(const Mesh& template_mesh, const VerdictOptions& options,
                                     const MirrorPlaneResult* template_plane = nullptr);
 
-// `fit` started from `scan_from_template`; `alignment_warning` is AlignResult::warning (empty
-// when there is none or the pose was given).
+// `fit` started from the nearest similarity of `aligned` (AlignResult::stretched; a given or
+// refined similarity as StretchedSimilarity::FromSim3); `alignment_warning` is
+// AlignResult::warning (empty when there is none or the pose was given).
 FitVerdict JudgeFit(const Mesh& template_mesh, const VerdictTemplate& judged,
-                    const Sim3& scan_from_template, const FitResult& fit,
+                    const StretchedSimilarity& aligned, const FitResult& fit,
                     const std::string& alignment_warning, const VerdictOptions& options);
 
 // {"status": "ok" | "suspect", "reasons": [...], "measures": {...}, "bounds": {...}}.

@@ -136,6 +136,50 @@ TEST(SolveSimilarityProblem, PointToPlaneTwinOfGaussNewton) {
   }
 }
 
+// The stretched twin: pairs of a stretched similarity (stretches 0.85-1.2 of the scale along
+// random axes) with noise; Ceres and the closed form's Gauss-Newton, unbounded, reach the same
+// minimum (tolerances as above).
+TEST(SolveStretchedSimilarityProblem, TwinOfGaussNewton) {
+  std::mt19937 rng(37);
+  std::uniform_real_distribution<double> factor(0.85, 1.2);
+  for (int trial = 0; trial < 10; ++trial) {
+    PairSet pairs = MakePairs(200, &rng, /*outliers=*/false);
+    StretchedSimilarity truth = StretchedSimilarity::FromSim3(pairs.truth, RandomRotation(&rng));
+    for (int k = 0; k < 3; ++k) truth.stretch(k) *= factor(rng);
+    // MakePairs' noise on the stretched pose's targets (its offsets from the similarity's).
+    pairs.target += truth.Apply(pairs.source) - pairs.truth.Apply(pairs.source);
+    const StretchedSimilarity start =
+        StretchedSimilarity::FromSim3(Perturbed(pairs.truth), truth.axes);
+    StretchedSimilarity closed_form = start;
+    StretchSolveOptions gauss_newton;
+    gauss_newton.max_steps = 200;
+    gauss_newton.step_tolerance = 1e-14;
+    gauss_newton.max_stretch_ratio = 1e9;
+    ASSERT_TRUE(EstimateStretchedSimilarityPointToPlane(pairs.source, pairs.target, pairs.normals,
+                                                        pairs.weights, gauss_newton, &closed_form));
+    const StretchedSimilarityProblemResult ceres =
+        SolveStretchedSimilarityProblem(pairs.source, pairs.target, pairs.normals, pairs.weights,
+                                        start, TightOptions(pairs.truth.scale));
+    ASSERT_TRUE(ceres.usable);
+    const double closed_form_cost = StretchedPointToPlaneCost(
+        pairs.source, pairs.target, pairs.normals, pairs.weights, closed_form);
+    EXPECT_NEAR(ceres.final_cost / closed_form_cost, 1.0, kCostTolerance);
+    EXPECT_NEAR(StretchedPointToPlaneCost(pairs.source, pairs.target, pairs.normals, pairs.weights,
+                                          ceres.target_from_source) /
+                    ceres.final_cost,
+                1.0, kCostTolerance);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(ceres.target_from_source.stretch(k) / closed_form.stretch(k), 1.0,
+                  kPoseTolerance);
+    }
+    EXPECT_LT((ceres.target_from_source.rotation - closed_form.rotation).norm() / std::sqrt(2.0),
+              kPoseTolerance);
+    EXPECT_LT((ceres.target_from_source.translation - closed_form.translation).norm(),
+              kPoseTolerance * pairs.truth.scale *
+                  (5.0 + closed_form.translation.norm() / pairs.truth.scale));
+  }
+}
+
 TEST(SolveSimilarityProblem, BoundedScaleTwinOfClosedForm) {
   std::mt19937 rng(33);
   const PairSet pairs = MakePairs(200, &rng, /*outliers=*/false);

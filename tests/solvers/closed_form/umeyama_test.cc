@@ -293,5 +293,123 @@ TEST(EstimateSimilarityPointToPlane, KeepPlaneRecoversAPlaneKeepingTruthAndKeeps
   }
 }
 
+// A stretched similarity with stretches 0.9-1.15 times a random similarity's scale, along
+// random right-handed axes.
+StretchedSimilarity RandomStretchedSimilarity(std::mt19937* rng) {
+  const Sim3 similarity = RandomSimilarity(rng);
+  std::uniform_real_distribution<double> factor(0.9, 1.15);
+  StretchedSimilarity stretched = StretchedSimilarity::FromSim3(similarity, RandomRotation(rng));
+  for (int k = 0; k < 3; ++k) stretched.stretch(k) *= factor(*rng);
+  return stretched;
+}
+
+void ExpectSameStretched(const StretchedSimilarity& expected, const StretchedSimilarity& actual,
+                         double tolerance) {
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(actual.stretch(k) / expected.stretch(k), 1.0, tolerance);
+  EXPECT_LT(RotationDistance(expected.rotation, actual.rotation), tolerance);
+  EXPECT_LT((actual.translation - expected.translation).norm(),
+            tolerance * (expected.MeanScale() + expected.translation.norm()));
+}
+
+TEST(EstimateStretchedSimilarityPointToPlane, RecoversKnownStretchedSimilarityFromExactPairs) {
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 20; ++trial) {
+    const StretchedSimilarity truth = RandomStretchedSimilarity(&rng);
+    const Points source = RandomPoints(120, &rng);
+    const Points normals = RandomUnitVectors(120, &rng);
+    // Start at the truth's nearest similarity turned by 10 degrees: equal stretches, 5-15 % off.
+    Sim3 similarity;
+    ASSERT_TRUE(NearestSimilarity(truth, source, &similarity));
+    similarity.rotation =
+        Eigen::AngleAxisd(10.0 * M_PI / 180.0, Eigen::Vector3d(1, -2, 1).normalized()) *
+        similarity.rotation;
+    StretchedSimilarity estimate = StretchedSimilarity::FromSim3(similarity, truth.axes);
+    StretchSolveOptions options;
+    options.max_steps = 100;
+    ASSERT_TRUE(EstimateStretchedSimilarityPointToPlane(
+        source, truth.Apply(source), normals, Eigen::VectorXd::Ones(120), options, &estimate));
+    ExpectSameStretched(truth, estimate, kExactTolerance);
+    EXPECT_LT(StretchedPointToPlaneCost(source, truth.Apply(source), normals,
+                                        Eigen::VectorXd::Ones(120), estimate),
+              1e-20 * truth.MeanScale() * truth.MeanScale());
+  }
+}
+
+TEST(EstimateStretchedSimilarityPointToPlane, InvariantToScalingBothPointSets) {
+  std::mt19937 rng(18);
+  const StretchedSimilarity truth = RandomStretchedSimilarity(&rng);
+  const Points source = RandomPoints(60, &rng);
+  Points target = truth.Apply(source);
+  std::normal_distribution<double> noise(0.0, 0.05 * truth.MeanScale());
+  for (int i = 0; i < target.rows(); ++i) {
+    target.row(i) += Eigen::RowVector3d(noise(rng), noise(rng), noise(rng));
+  }
+  const Points normals = RandomUnitVectors(60, &rng);
+  const Eigen::VectorXd weights = Eigen::VectorXd::Ones(60);
+  StretchSolveOptions options;
+  options.max_steps = 200;
+  StretchedSimilarity reference = truth;
+  ASSERT_TRUE(EstimateStretchedSimilarityPointToPlane(source, target, normals, weights, options,
+                                                      &reference));
+  for (const double factor : {1e-3, 1e3}) {
+    StretchedSimilarity scaled = truth;
+    scaled.translation *= factor;
+    ASSERT_TRUE(EstimateStretchedSimilarityPointToPlane(source * factor, target * factor, normals,
+                                                        weights, options, &scaled));
+    StretchedSimilarity back = scaled;
+    back.translation /= factor;
+    ExpectSameStretched(reference, back, 1e-8);
+  }
+}
+
+// With a bound on the stretches' ratio they stay within it however hard the pairs pull (ratio 1:
+// a similarity).
+TEST(EstimateStretchedSimilarityPointToPlane, KeepsTheStretchesWithinTheRatioBound) {
+  std::mt19937 rng(19);
+  StretchedSimilarity truth = RandomStretchedSimilarity(&rng);
+  truth.stretch = truth.MeanScale() * Eigen::Vector3d(1.3, 1.0, 0.75);
+  const Points source = RandomPoints(80, &rng);
+  const Points normals = RandomUnitVectors(80, &rng);
+  for (const double bound : {1.0, 1.2}) {
+    Sim3 similarity;
+    ASSERT_TRUE(NearestSimilarity(truth, source, &similarity));
+    StretchedSimilarity estimate = StretchedSimilarity::FromSim3(similarity, truth.axes);
+    StretchSolveOptions options;
+    options.max_steps = 100;
+    options.max_stretch_ratio = bound;
+    ASSERT_TRUE(EstimateStretchedSimilarityPointToPlane(
+        source, truth.Apply(source), normals, Eigen::VectorXd::Ones(80), options, &estimate));
+    EXPECT_LE(estimate.stretch.maxCoeff() / estimate.stretch.minCoeff(), bound * (1.0 + 1e-12));
+    EXPECT_GT(estimate.stretch.maxCoeff() / estimate.stretch.minCoeff(), bound * (1.0 - 1e-3));
+  }
+}
+
+// The nearest similarity of equal stretches is the similarity itself, and of unequal ones the
+// least-squares similarity of the moved points (here checked by its optimality: no other scale
+// along its rotation does better).
+TEST(NearestSimilarity, IsTheLeastSquaresSimilarityOfTheStretchedPoints) {
+  std::mt19937 rng(20);
+  const Points points = RandomPoints(100, &rng);
+  const Sim3 similarity = RandomSimilarity(&rng);
+  Sim3 nearest;
+  ASSERT_TRUE(NearestSimilarity(StretchedSimilarity::FromSim3(similarity, RandomRotation(&rng)),
+                                points, &nearest));
+  ExpectSameSimilarity(similarity, nearest, kExactTolerance);
+
+  const StretchedSimilarity stretched = RandomStretchedSimilarity(&rng);
+  ASSERT_TRUE(NearestSimilarity(stretched, points, &nearest));
+  const Points moved = stretched.Apply(points);
+  const auto cost = [&](const Sim3& pose) { return (pose.Apply(points) - moved).squaredNorm(); };
+  EXPECT_GT(nearest.scale, stretched.stretch.minCoeff());
+  EXPECT_LT(nearest.scale, stretched.stretch.maxCoeff());
+  for (const double factor : {0.99, 1.01}) {
+    Sim3 other = nearest;
+    other.scale *= factor;
+    other.translation = moved.colwise().mean().transpose() -
+                        other.scale * other.rotation * points.colwise().mean().transpose();
+    EXPECT_GT(cost(other), cost(nearest));
+  }
+}
+
 }  // namespace
 }  // namespace facefit
