@@ -37,7 +37,6 @@
 // 3. Mirror step (`mirror`): the scan's bilateral symmetry plane (mirror_plane.h) pins yaw,
 //    roll and the left-right offset; SICP goes on with steps that keep the template's plane on
 //    it (see SicpOptions::mirror).
-//
 // 4. Stretch step (`stretch`): SICP steps of a stretched similarity (geometry/sim3.h), whose
 //    scale differs along the template's own axes (TemplateStretchAxes), since another person's
 //    face is wider, longer or deeper than the template by different amounts; a similarity fitted
@@ -149,9 +148,10 @@ struct SicpOptions {
   double mirror_min_turn_deg = 0.5;
   // The stretch step (see the top of this file): after SICP and the mirror step, SICP steps of
   // a similarity with a stretch per template axis, ending at its nearest similarity. Needs the
-  // closed-form point-to-plane solver and estimate_scale; skipped otherwise. On whole heads of
-  // other people (bench-align's head set) the scale came within 1-2 % of the least-squares truth
-  // where SICP's was up to 8 % off. Default true.
+  // closed-form point-to-plane solver and estimate_scale, and a converged SICP without a scale
+  // warning; skipped otherwise. On bench-align's 32 whole heads of other people the median scale
+  // error fell from 1.87 to 0.98 % and the fit's pose penalty from 0.51 to 0.22 mm (worst 3.93
+  // to 0.95). Default true.
   bool stretch = true;
   // The stretch step's largest stretch is at most this times its smallest ([1, 4];
   // StretchSolveOptions::max_stretch_ratio). Default 1.5.
