@@ -7,6 +7,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "facefit/util/errors.h"
 
@@ -20,6 +21,31 @@ void CheckSizes(const Points& source, const Points& target, const Eigen::VectorX
 
 double ClampScale(double scale, const ScaleBounds& bounds) {
   return std::clamp(scale, bounds.min_scale, bounds.max_scale);
+}
+
+// 0.5 * sum_i w_i (n_i . (pose(a_i) - b_i))^2 for a Sim3 or a StretchedSimilarity.
+template <typename Pose>
+double AlongNormalsCost(const Points& source, const Points& target, const Points& target_normals,
+                        const Eigen::VectorXd& weights, const Pose& target_from_source) {
+  CheckSizes(source, target, weights);
+  CHECK_EQ(target_normals.rows(), target.rows());
+  const Points residual = target_from_source.Apply(source) - target;
+  const Eigen::VectorXd along = (residual.array() * target_normals.array()).rowwise().sum();
+  return 0.5 * (along.array().square() * weights.array()).sum();
+}
+
+// The Gauss-Newton fields both point-to-plane solvers' options share; `where` names the struct.
+void CheckGaussNewtonOptions(const std::string& where, int max_steps, double step_tolerance,
+                             const ScaleBounds& bounds) {
+  if (max_steps < 1) ThrowExpected(where + ".max_steps", ">= 1", std::to_string(max_steps));
+  if (!(step_tolerance > 0.0)) {
+    ThrowExpected(where + ".step_tolerance", "> 0", std::to_string(step_tolerance));
+  }
+  if (!(bounds.min_scale >= 0.0) || !(bounds.max_scale >= bounds.min_scale) ||
+      !(bounds.max_scale > 0.0)) {
+    ThrowExpected(where + ".bounds", "0 <= min_scale <= max_scale, max_scale > 0",
+                  std::to_string(bounds.min_scale) + "," + std::to_string(bounds.max_scale));
+  }
 }
 
 // The rotation by the angle-axis vector `omega`.
@@ -99,15 +125,7 @@ bool EstimateSimilarityPointToPoint(const Points& source, const Points& target,
 }
 
 void PointToPlaneSolveOptions::Check() const {
-  if (max_steps < 1) ThrowExpected("PointToPlaneSolveOptions.max_steps", ">= 1", std::to_string(max_steps));
-  if (!(step_tolerance > 0.0)) {
-    ThrowExpected("PointToPlaneSolveOptions.step_tolerance", "> 0", std::to_string(step_tolerance));
-  }
-  if (!(bounds.min_scale >= 0.0) || !(bounds.max_scale >= bounds.min_scale) ||
-      !(bounds.max_scale > 0.0)) {
-    ThrowExpected("PointToPlaneSolveOptions.bounds", "0 <= min_scale <= max_scale, max_scale > 0",
-                  std::to_string(bounds.min_scale) + "," + std::to_string(bounds.max_scale));
-  }
+  CheckGaussNewtonOptions("PointToPlaneSolveOptions", max_steps, step_tolerance, bounds);
 }
 
 bool EstimateSimilarityPointToPlane(const Points& source, const Points& target,
@@ -200,24 +218,11 @@ double PointToPointCost(const Points& source, const Points& target, const Eigen:
 
 double PointToPlaneCost(const Points& source, const Points& target, const Points& target_normals,
                         const Eigen::VectorXd& weights, const Sim3& target_from_source) {
-  CheckSizes(source, target, weights);
-  CHECK_EQ(target_normals.rows(), target.rows());
-  const Points residual = target_from_source.Apply(source) - target;
-  const Eigen::VectorXd along = (residual.array() * target_normals.array()).rowwise().sum();
-  return 0.5 * (along.array().square() * weights.array()).sum();
+  return AlongNormalsCost(source, target, target_normals, weights, target_from_source);
 }
 
 void StretchSolveOptions::Check() const {
-  if (max_steps < 1)
-    ThrowExpected("StretchSolveOptions.max_steps", ">= 1", std::to_string(max_steps));
-  if (!(step_tolerance > 0.0)) {
-    ThrowExpected("StretchSolveOptions.step_tolerance", "> 0", std::to_string(step_tolerance));
-  }
-  if (!(bounds.min_scale >= 0.0) || !(bounds.max_scale >= bounds.min_scale) ||
-      !(bounds.max_scale > 0.0)) {
-    ThrowExpected("StretchSolveOptions.bounds", "0 <= min_scale <= max_scale, max_scale > 0",
-                  std::to_string(bounds.min_scale) + "," + std::to_string(bounds.max_scale));
-  }
+  CheckGaussNewtonOptions("StretchSolveOptions", max_steps, step_tolerance, bounds);
   if (!(max_stretch_ratio >= 1.0) || !std::isfinite(max_stretch_ratio)) {
     ThrowExpected("StretchSolveOptions.max_stretch_ratio", "a finite number >= 1",
                   std::to_string(max_stretch_ratio));
@@ -227,11 +232,7 @@ void StretchSolveOptions::Check() const {
 double StretchedPointToPlaneCost(const Points& source, const Points& target,
                                  const Points& target_normals, const Eigen::VectorXd& weights,
                                  const StretchedSimilarity& target_from_source) {
-  CheckSizes(source, target, weights);
-  CHECK_EQ(target_normals.rows(), target.rows());
-  const Points residual = target_from_source.Apply(source) - target;
-  const Eigen::VectorXd along = (residual.array() * target_normals.array()).rowwise().sum();
-  return 0.5 * (along.array().square() * weights.array()).sum();
+  return AlongNormalsCost(source, target, target_normals, weights, target_from_source);
 }
 
 bool EstimateStretchedSimilarityPointToPlane(const Points& source, const Points& target,

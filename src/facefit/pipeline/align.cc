@@ -164,8 +164,12 @@ PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_samp
   Pairs backward;
   Points backward_targets, backward_normals;
   if (scene.template_surface != nullptr) {
+    // In the template's frame the closest point is the same, as a similarity keeps closeness (a
+    // stretch does not: stretch stages pair template to scan only).
+    CHECK(pose.stretch.isConstant(pose.stretch(0))) << "scan-to-template pairs of a stretched pose";
+    const Sim3 similarity = SimilarityOf(pose);
     // Scan points near the template: within 2.5 h of its centroid (its vertices reach ~2 h).
-    const Eigen::Vector3d centre = pose.Linear() * scene.tmpl.centroid + pose.translation;
+    const Eigen::Vector3d centre = similarity * scene.tmpl.centroid;
     // The same scan points from one iteration to the next (the first of the fixed random order
     // that fall near), so the RMS does not jitter with the sample and the tolerance test means
     // something. Walking that order stops after about #sample / (fraction near) points.
@@ -181,10 +185,7 @@ PairSet FindAlignPairs(const Scene& scene, const std::vector<int>& template_samp
     std::sort(chosen.begin(), chosen.end());
     backward_targets = Rows(scene.cloud.positions(), chosen);
     backward_normals = Rows(scene.cloud.normals(), chosen);
-    // In the template's frame the closest point is the same, as a similarity keeps closeness (a
-    // stretch does not: stretch stages pair template to scan only).
-    CHECK(pose.stretch.isConstant(pose.stretch(0))) << "scan-to-template pairs of a stretched pose";
-    const Sim3 template_from_scan = SimilarityOf(pose).Inverse();
+    const Sim3 template_from_scan = similarity.Inverse();
     PairOptions back_options = pair_options;
     back_options.max_distance = pair_options.max_distance / scale;
     // Scan points beyond the face (neck, hair, shoulders) meet the template at its boundary;
@@ -677,8 +678,11 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   bounds.min_scale = options.min_scale_ratio * start.scale;
   bounds.max_scale = options.max_scale_ratio * start.scale;
   StageResult stage = RunSicp(scene, template_sample, start, bounds, nullptr, nullptr, options);
+  // The mirror and stretch steps' solves exist in the closed form's point-to-plane only.
+  const bool closed_form_point_to_plane =
+      options.solver == SicpSolver::kClosedForm && options.residual == SicpResidual::kPointToPlane;
   if (options.mirror && template_surface != nullptr && !stage.failed &&
-      options.solver == SicpSolver::kClosedForm && options.residual == SicpResidual::kPointToPlane) {
+      closed_form_point_to_plane) {
     result.template_mirror = TemplateMirrorPlane(template_mesh, *template_surface, options.sample);
     const MirrorPlaneResult& template_plane = result.template_mirror;
     // A template that does not map onto itself has no plane to keep.
@@ -707,8 +711,7 @@ AlignResult Align(const Mesh& template_mesh, const Mesh& scan, const SicpOptions
   }
   // The stretch step refines a converged similarity; a failed or doubtful one keeps its warning.
   if (options.stretch && stage.converged && ScaleWarning(start, stage, options).empty() &&
-      options.estimate_scale && options.solver == SicpSolver::kClosedForm &&
-      options.residual == SicpResidual::kPointToPlane) {
+      options.estimate_scale && closed_form_point_to_plane) {
     const Eigen::Matrix3d axes = TemplateStretchAxes(
         template_mesh.positions,
         result.template_mirror.usable && result.template_mirror.accepted_fraction >= 0.5
