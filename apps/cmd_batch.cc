@@ -348,6 +348,7 @@ int RunBatch(const std::vector<std::string>& positional) {
   context.options.fit = ShellFitOptionsFromFlags();
   context.options.sicp = SicpOptionsFromFlags();
   context.options.refine = PoseRefineOptionsFromFlags();
+  context.options.stretched_rest = StretchedRestFromFlags();
   context.texture_options = TextureOptionsFromFlags();
   context.flags = OutputFlags();
   context.flags_hash = FlagsHash(context.flags);

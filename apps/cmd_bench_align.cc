@@ -17,7 +17,9 @@
 //                   anisotropic scale, a third with expressions, yaw and pitch up to 20 deg, roll
 //                   up to 10, units mm/cm/m), the ICT neutral as template; truth by least squares
 //                   over the template's vertices. Also scored by the pose penalty: the fit's mean
-//                   vertex error from the configuration's pose minus the same fit's from the truth.
+//                   vertex error from the configuration's pose minus the same fit's from the truth;
+//                   its reference row, from the alignment on the true face alone, is the floor of
+//                   a pose taken from the face's surface.
 //   face_capture    face-only captures in an unknown frame: the head set's scans cut to a ball
 //                   around the face (as BU-3DFE and Spacetime Faces crop them: forehead to chin,
 //                   no scalp, ears or neck) and turned by a uniformly random rotation (a camera's
@@ -46,6 +48,7 @@
 #include "apps/command.h"
 #include "apps/flags_common.h"
 #include "apps/flags_fit.h"
+#include "apps/scan_fit.h"
 #include "facefit/io/landmarks.h"
 #include "facefit/io/read_mesh.h"
 #include "facefit/mesh/topology.h"
@@ -194,11 +197,13 @@ struct Outcome {
   FitVerdict verdict;  // Of the fit from this pose (head cases).
 };
 
-// Mean vertex error (mm) against the true face of the fit (the fit flags' options) from `pose`,
-// and, when `verdict` is given, the fit's verdict with `aligned` the alignment `pose` came from.
-double FitErrorMm(const BenchCase& c, const Sim3& pose, const ShellFitOptions& options,
-                  const AlignResult* aligned = nullptr, FitVerdict* verdict = nullptr) {
-  const FitResult fit = Fit(*c.template_mesh, c.scan, pose, options);
+// Mean vertex error (mm) against the true face of the fit (the fit flags' options) from
+// `rest_pose`, and, when `verdict` is given, the fit's verdict with `aligned` the alignment
+// `rest_pose` came from.
+double FitErrorMm(const BenchCase& c, const StretchedSimilarity& rest_pose,
+                  const ShellFitOptions& options, const AlignResult* aligned = nullptr,
+                  FitVerdict* verdict = nullptr) {
+  const FitResult fit = FitSession(*c.template_mesh, rest_pose, options, nullptr).Fit(c.scan);
   if (verdict != nullptr) {
     CHECK(aligned != nullptr);
     const VerdictOptions verdict_options;
@@ -567,6 +572,7 @@ bool IsPenaltySet(const std::string& set) { return set == "head" || set == "face
 // A penalty set's table: what each configuration's pose costs the fit.
 void PrintPosePenalty(const std::string& set, const std::vector<Config>& configs,
                       const std::vector<std::vector<Outcome>>& outcomes,
+                      const std::vector<Outcome>& reference,
                       const std::vector<std::string>& case_sets,
                       const std::vector<double>& scan_vertices,
                       const std::vector<double>& truth_fit_errors) {
@@ -588,12 +594,12 @@ void PrintPosePenalty(const std::string& set, const std::vector<Config>& configs
                "| fit error median (mm) | worst (mm) | rotation median (deg) | worst (deg) | cases "
                "under 2 deg | align median (s) | verdict suspect: penalty over 1 mm | verdict "
                "suspect: the others |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (size_t k = 0; k < configs.size(); ++k) {
+  auto print_row = [&](const std::string& name, const std::vector<Outcome>& rows) {
     std::vector<double> penalty, error, rotation, seconds;
     int over_1mm = 0, under_2deg = 0, flagged_bad = 0, flagged_good = 0;
     for (size_t i = 0; i < case_sets.size(); ++i) {
       if (case_sets[i] != set) continue;
-      const Outcome& o = outcomes[k][i];
+      const Outcome& o = rows[i];
       penalty.push_back(o.pose_penalty_mm);
       error.push_back(o.fit_error_mm);
       rotation.push_back(o.rotation_deg);
@@ -602,7 +608,7 @@ void PrintPosePenalty(const std::string& set, const std::vector<Config>& configs
       under_2deg += o.rotation_deg < 2.0;
       (o.pose_penalty_mm > 1.0 ? flagged_bad : flagged_good) += !o.verdict.ok;
     }
-    std::cout << "| " << configs[k].name << " | " << Fixed(Median(penalty), 3) << " | "
+    std::cout << "| " << name << " | " << Fixed(Median(penalty), 3) << " | "
               << Fixed(*std::max_element(penalty.begin(), penalty.end()), 3) << " | " << over_1mm
               << " | " << Fixed(Median(error), 3) << " | "
               << Fixed(*std::max_element(error.begin(), error.end()), 3) << " | "
@@ -611,7 +617,11 @@ void PrintPosePenalty(const std::string& set, const std::vector<Config>& configs
               << under_2deg << "/" << penalty.size() << " | " << Fixed(Median(seconds), 3) << " | "
               << flagged_bad << "/" << over_1mm << " | " << flagged_good << "/"
               << penalty.size() - over_1mm << " |\n";
-  }
+  };
+  for (size_t k = 0; k < configs.size(); ++k) print_row(configs[k].name, outcomes[k]);
+  // What a pose from the face's surface can reach at best: the scan's artefacts and the head
+  // around the face cost the configurations the difference.
+  print_row("(reference: default on the true face alone)", reference);
 }
 
 int RunBenchAlign(const std::vector<std::string>& positional) {
@@ -648,6 +658,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   std::vector<double> scan_vertices;
   std::vector<double> truth_fit_errors;  // Per case; NaN but for head cases.
   const ShellFitOptions fit_options = ShellFitOptionsFromFlags();
+  // The pose a fit starts from, as `facefit fit` takes it (--stretched_rest).
+  const bool stretched_rest = StretchedRestFromFlags();
   const Stopwatch stopwatch;
   double generation_seconds = 0.0;
   for (int index = 0; index < source.size(); ++index) {
@@ -657,7 +669,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     case_sets.push_back(c.set);
     scan_vertices.push_back(c.scan.num_vertices());
     const bool penalty = IsPenaltySet(c.set);
-    const double truth_fit_error = penalty ? FitErrorMm(c, c.truth, fit_options) : NAN;
+    const double truth_fit_error =
+        penalty ? FitErrorMm(c, StretchedSimilarity::FromSim3(c.truth), fit_options) : NAN;
 
     for (size_t k = 0; k < configs.size(); ++k) {
       const std::clock_t cpu_begin = std::clock();
@@ -665,8 +678,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
       Outcome outcome = Score(c, aligned);
       outcome.cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
       if (penalty) {
-        outcome.fit_error_mm =
-            FitErrorMm(c, aligned.scan_from_template, fit_options, &aligned, &outcome.verdict);
+        outcome.fit_error_mm = FitErrorMm(c, FitRestPose(aligned, stretched_rest), fit_options,
+                                          &aligned, &outcome.verdict);
         outcome.pose_penalty_mm = outcome.fit_error_mm - truth_fit_error;
       }
       outcomes[k].push_back(outcome);
@@ -692,6 +705,12 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     const AlignResult true_face_alone = Align(*c.template_mesh, c.true_face, SicpOptions());
     reference.push_back(Score(c, true_face_alone));
     reference.back().cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
+    if (penalty) {
+      Outcome& o = reference.back();
+      o.fit_error_mm = FitErrorMm(c, FitRestPose(true_face_alone, stretched_rest), fit_options,
+                                  &true_face_alone, &o.verdict);
+      o.pose_penalty_mm = o.fit_error_mm - truth_fit_error;
+    }
     if (FLAGS_bench_align_identifiability && (c.set == "synth_identity" || c.set == "simpop")) {
       identifiability.push_back(Identifiability(c, true_face_alone));
     }
@@ -768,7 +787,7 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   }
 
   for (const char* set : {"head", "face_capture"}) {
-    PrintPosePenalty(set, configs, outcomes, case_sets, scan_vertices, truth_fit_errors);
+    PrintPosePenalty(set, configs, outcomes, reference, case_sets, scan_vertices, truth_fit_errors);
   }
 
   // Speed on the ICT set: the 9.4k-vertex ICT template on ~100k-vertex scans.

@@ -48,6 +48,7 @@
 #include "apps/command.h"
 #include "apps/flags_common.h"
 #include "apps/flags_fit.h"
+#include "apps/scan_fit.h"
 #include "apps/flags_sicp.h"
 #include "facefit/geometry/closest_point.h"
 #include "facefit/io/landmarks.h"
@@ -354,7 +355,9 @@ Row RunCase(const BenchCase& c, const std::string& pose, ShellFitOptions options
     alignment_warning = align.warning;
     refine = PoseRefineOptionsFromFlags();
   }
-  const RefinedFitResult run = RefineAndFit(*c.template_mesh, c.scan, start, options, refine);
+  const RefinedFitResult run =
+      RefineAndFit(*c.template_mesh, c.scan, start, options, refine,
+                   pose == "sicp" && StretchedRestFromFlags() ? &aligned : nullptr);
   start = run.refinement.scan_from_template;
   if (refine.rounds > 0) {
     row.align_seconds += run.refinement.seconds;
@@ -586,7 +589,9 @@ nlohmann::json RunSpeed(const ShellFitOptions& base, const SicpOptions& sicp_opt
     const double start_cpu = CpuSeconds();
     const AlignResult align = Align(*c.template_mesh, c.scan, sicp_options);
     const double align_seconds = stopwatch.Seconds();
-    const FitResult fit = Fit(*c.template_mesh, c.scan, align.scan_from_template, options);
+    const FitResult fit =
+        FitSession(*c.template_mesh, FitRestPose(align, StretchedRestFromFlags()), options, nullptr)
+            .Fit(c.scan);
     const double total = stopwatch.Seconds(), total_cpu = CpuSeconds() - start_cpu;
     if (solver == "closed_form") closed_form_seconds = total;
     std::printf("  %-11s %s energy: align %.3f s + fit %.3f s = %.3f s wall, %.3f s CPU",

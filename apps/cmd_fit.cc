@@ -113,6 +113,7 @@ int RunFit(const std::vector<std::string>& positional) {
   ScanFitOptions options;
   options.sicp = SicpOptionsFromFlags();
   options.refine = PoseRefineOptionsFromFlags();
+  options.stretched_rest = StretchedRestFromFlags();
 
   const Mesh template_mesh = ReadMesh(FLAGS_template);
   Mesh scan = ReadMesh(FLAGS_scan);

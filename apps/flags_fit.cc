@@ -88,6 +88,10 @@ DEFINE_double(landmark_weight, 10.0,
 DEFINE_int32(refine_pose_rounds, 0,
              "Re-estimate the alignment from probe fits before the fit (pipeline/pose_refine.h): "
              "rounds in [0, 20]; 0 fits from the alignment as it is.");
+DEFINE_bool(stretched_rest, false,
+            "Fit from the alignment's stretched pose (--stretch): the shell's rest shape is the "
+            "template with the face's proportions, not its nearest similarity (true|false; "
+            "better on whole heads, worse on face-only scans: README, 'The stretch step').");
 DEFINE_int32(refine_pose_probe_stages, 3,
              "Annealing stages of each pose-refinement probe fit (>= 1).");
 DEFINE_string(ceres_linear_solver, "sparse_normal_cholesky",
@@ -166,6 +170,8 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   }
   return options;
 }
+
+bool StretchedRestFromFlags() { return FLAGS_stretched_rest; }
 
 PoseRefineOptions PoseRefineOptionsFromFlags() {
   PoseRefineOptions options;

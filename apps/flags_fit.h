@@ -45,5 +45,7 @@ namespace facefit::app {
 ShellFitOptions ShellFitOptionsFromFlags();
 // PoseRefineOptions from --refine_pose_rounds and --refine_pose_probe_stages.
 PoseRefineOptions PoseRefineOptionsFromFlags();
+// --stretched_rest (ScanFitOptions::stretched_rest).
+bool StretchedRestFromFlags();
 
 }  // namespace facefit::app

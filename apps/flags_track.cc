@@ -62,6 +62,9 @@ TrackOptions TrackOptionsFromFlags() {
   options.first.fit = ShellFitOptionsFromFlags();
   options.first.sicp = SicpOptionsFromFlags();
   options.first.refine = PoseRefineOptionsFromFlags();
+  // first.stretched_rest stays false (--stretched_rest is not read): every frame's rest shape is
+  // the template under the frame's similarity, the pose a frame record keeps, so a resumed run
+  // has the same rest shapes and frame 0's fit and the frames after it pull towards one shape.
   options.next = options.first.fit;
   options.next.schedule.ks_start = options.next.schedule.ks_end;
   options.next.schedule.kb_start = options.next.schedule.kb_end;

@@ -53,6 +53,10 @@ void UseScanLandmarks(const Mesh& template_mesh, const std::vector<int>& templat
   options->fit.landmark_positions = std::move(landmarks);
 }
 
+StretchedSimilarity FitRestPose(const AlignResult& align, bool stretched_rest) {
+  return stretched_rest ? align.stretched : StretchedSimilarity::FromSim3(align.scan_from_template);
+}
+
 ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
                         const ScanFitOptions& options) {
   ScanFit result;
@@ -84,7 +88,8 @@ ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
       if (!align.warning.empty()) std::printf("alignment warning: %s\n", align.warning.c_str());
     }
   }
-  result.run = RefineAndFit(template_mesh, scan, scan_from_template, options.fit, options.refine);
+  result.run = RefineAndFit(template_mesh, scan, scan_from_template, options.fit, options.refine,
+                            options.stretched_rest ? &align.stretched : nullptr);
   if (options.refine.rounds > 0) {
     const PoseRefineResult& refined = result.run.refinement;
     result.alignment["before_refinement"] = Sim3ToJson(scan_from_template);
@@ -99,6 +104,8 @@ ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
     }
   }
   result.alignment["scan_from_template"] = Sim3ToJson(scan_from_template);
+  result.alignment["rest_shape"] =
+      options.stretched_rest && result.run.refinement.history.empty() ? "stretched" : "similarity";
   if (options.print) PrintReport(result.run.fit);
   result.verdict = VerdictJson(template_mesh, align, result.run.fit, options.print);
   return result;

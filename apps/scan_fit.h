@@ -25,6 +25,12 @@ struct ScanFitOptions {
   std::string given_pose_source;
   // The similarity SICP starts from instead of its search (the landmarks'). Default none.
   std::optional<Sim3> landmark_start;
+  // Fit from the alignment's stretched pose (AlignResult::stretched; FitSession's stretched
+  // constructor) when it has one and no refinement round replaced it. Default false: on
+  // bench-align's 32 whole heads the pose penalty median falls from 0.22 to 0.16 mm, but face-only
+  // scans fit worse (MeshMonk's SIMPOP faces 1.13 -> 1.66 mm, captures 2.85 -> 3.01 median),
+  // where the stretches are read off a part of the template's extent.
+  bool stretched_rest = false;
   // Print what `facefit fit` prints. Default true.
   bool print = true;
 };
@@ -43,6 +49,10 @@ struct ScanFit {
 // the counts differ.
 void UseScanLandmarks(const Mesh& template_mesh, const std::vector<int>& template_vertices,
                       const std::string& file, ScanFitOptions* options);
+
+// The pose a fit from `align` starts from: its stretched pose with `stretched_rest`
+// (ScanFitOptions::stretched_rest), else its similarity.
+StretchedSimilarity FitRestPose(const AlignResult& align, bool stretched_rest);
 
 // Aligns (unless options.given_pose), refines the pose and fits; with options.print, prints what
 // `facefit fit` prints: the alignment line, the stage table, the verdict.

@@ -13,7 +13,8 @@
 #                 rest, and fit power laws t = a n^b to each (least squares on log t, log n).
 #   5. real data  `facefit bench-fit` on ../shared/data (MeshMonk, ICT-FaceKit, demoFace), and
 #                 on 8 whole heads of other people (ict-head) from the exact and SICP's pose,
-#                 with the pose penalty; `facefit bench-transfer` (expression transfer: exactness,
+#                 with the pose penalty; `facefit bench-align` on 32 whole heads and 32 face-only
+#                 captures (success, pose penalty, verdict flags, the true face alone's floor); `facefit bench-transfer` (expression transfer: exactness,
 #                 speed, 8 heads); `facefit bench-texture` (colour error and atlas PSNR on
 #                 synthetic faces; time on a 100k-point scan and the Lee Perry-Smith atlas when
 #                 the data is there); skipped with a message when the folder is absent.
@@ -27,7 +28,7 @@
 #                 tracked with configs/tracking.flags against a fit of every frame from scratch;
 #                 with ../shared, 50 frames of a whole head (ict-head) on the ICT template and
 #                 the real 4-frame capture of spacetime-faces (correspondence error).
-# 9-11 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
+# 13-15 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
 # library only) for the tables and the power-law fits.
 #
 # Usage: scripts/bench.sh BUILD_DIR [REPORT.md]   (run from the checkout; default
@@ -122,13 +123,17 @@ if [[ -d "$data_dir/meshmonk" && -d "$data_dir/ict-face" ]]; then
   if [[ -d "$data_dir/ict-head" ]]; then
     run heads bench-fit --bench_fit_sets=head --bench_fit_cases=8 --bench_fit_poses=exact,sicp \
       --bench_fit_solvers=closed_form --bench_fit_energies=paper
+    run align_heads bench-align --bench_align_sets=head,face_capture --bench_align_per_set=32 \
+      --bench_align_configs=default
     run transfer bench-transfer --bench_transfer_heads=8 --bench_transfer_data_dir="$data_dir"
   else
     echo "whole heads: skipped, $data_dir/ict-head is absent" > "$work/heads.out"
+    echo "alignment of whole heads: skipped, $data_dir/ict-head is absent" > "$work/align_heads.out"
     echo "expression transfer: skipped, $data_dir/ict-head is absent" > "$work/transfer.out"
   fi
 else
   echo "whole heads: skipped with the rest of the real data" > "$work/heads.out"
+  echo "alignment of whole heads: skipped with the rest of the real data" > "$work/align_heads.out"
   echo "expression transfer: skipped with the rest of the real data" > "$work/transfer.out"
   echo "real data: skipped, $data_dir (meshmonk/, ict-face/) is absent" > "$work/real.out"
 fi
@@ -205,7 +210,7 @@ done
 WORK="$work" LOG="$log" REPORT="$report" BUILD="$build" SECONDS_TOTAL=$((SECONDS - start_seconds)) \
   SECTIONS="$sections" \
   ROBUST_CASES="$(printf '%s\n' "${robust_cases[@]}")" python3 - <<'PY'
-import csv, json, math, os, platform, subprocess, datetime
+import csv, datetime, json, math, os, platform, re, subprocess
 
 work, report = os.environ["WORK"], os.environ["REPORT"]
 out = []
@@ -381,6 +386,16 @@ if sections_all:
     emit("```")
     emit(text("heads.out"))
     emit("```")
+    emit()
+    emit("The alignment on 32 whole heads and 32 face-only captures in a random frame "
+         "(`bench-align`): success against the true similarity, and the pose penalty (what the "
+         "pose costs the default fit), with the verdict's flags; the reference rows align the "
+         "true face alone (no scalp, holes or noise), the floor of a pose taken from the face's "
+         "surface:")
+    emit()
+    # Its glog warnings (data files without materials) are not part of the tables.
+    emit("\n".join(l for l in text("align_heads.out").splitlines()
+                   if not re.match(r"[IWEF]\d{8} ", l)))
     emit()
     emit("Expression transfer (`bench-transfer`): exactness, speed, and 8 whole heads fitted from "
          "facefit's own pose, each of the 57 ICT expressions transferred and compared with the "

@@ -219,6 +219,35 @@ TEST(Fit, ASessionOnAnotherSessionsSystemFitsAsAFreshOne) {
   }
 }
 
+TEST(Fit, AStretchedRestShapeKeepsAStretchedFaceAsItIs) {
+  // A face with other proportions than the template's: from the stretched pose the rest shape
+  // is that face, so d = 0 solves every iteration (rounding remains, as for a template fitted to
+  // itself); from the pose's similarity the shell pulls towards the template's proportions and
+  // the vertices slide along the surface.
+  const Mesh patch = CurvedPatch();
+  StretchedSimilarity stretched;
+  stretched.rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+  stretched.axes = Eigen::AngleAxisd(0.3, Eigen::Vector3d(0, 1, 1).normalized()).matrix();
+  stretched.stretch = Eigen::Vector3d(1.15, 0.9, 1.05);
+  stretched.translation = Eigen::Vector3d(5.0, -3.0, 2.0);
+  Mesh scan = patch;
+  scan.positions = stretched.Apply(patch.positions);
+  const FitResult kept = FitSession(patch, stretched, SmallFitOptions(), nullptr).Fit(scan);
+  constexpr double kRounding = 1e-9;
+  EXPECT_LT((kept.fitted.positions - scan.positions).cwiseAbs().maxCoeff(), kRounding * 20.0);
+
+  Sim3 similarity;
+  similarity.scale = stretched.MeanScale();
+  similarity.rotation = stretched.rotation;
+  similarity.translation =
+      stretched.Apply(patch.positions).colwise().mean().transpose() -
+      similarity.scale * similarity.rotation * patch.positions.colwise().mean().transpose();
+  const FitResult pulled = FitSession(patch, similarity, SmallFitOptions(), nullptr).Fit(scan);
+  const double slid = (pulled.fitted.positions - scan.positions).rowwise().norm().mean();
+  EXPECT_GT(slid, 0.01 * 20.0);  // 0.90 seen: 4.5 % of the patch's side.
+  EXPECT_LT(pulled.rms, 0.05);   // It still lies on the scan.
+}
+
 TEST(Fit, StageRejectionsReuseOneFactorisationPerStage) {
   // The scan covers the template's left half only: pairs near its edge flip between accepted and
   // rejected as the fit moves. Re-deciding them every iteration updates the factorisation; once

@@ -116,14 +116,19 @@ FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template
 
 FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template,
                        const ShellFitOptions& options, std::shared_ptr<ShellSystem> system)
+    : FitSession(template_mesh, StretchedSimilarity::FromSim3(scan_from_template), options,
+                 std::move(system)) {}
+
+FitSession::FitSession(const Mesh& template_mesh, const StretchedSimilarity& rest_pose,
+                       const ShellFitOptions& options, std::shared_ptr<ShellSystem> system)
     : template_(template_mesh), options_(options), system_(std::move(system)) {
   const Stopwatch stopwatch;
   options_.Check();
   if (template_.num_triangles() == 0) ThrowExpected("template", "a triangle mesh", "no triangles");
   template_.CheckConsistent();
   aligned_ = template_;
-  aligned_.positions = scan_from_template.Apply(template_.positions);
-  if (aligned_.has_normals()) aligned_.normals = scan_from_template.Rotate(template_.normals);
+  aligned_.positions = rest_pose.Apply(template_.positions);
+  if (aligned_.has_normals()) aligned_.normals = rest_pose.ApplyToNormals(template_.normals);
   template_size_ = RmsRadius(aligned_.positions);
   // Collinear or coincident vertices span no surface, and the shell operators would divide by
   // zero areas. The bound is relative to the template's squared size, so it holds in any unit.
@@ -142,7 +147,7 @@ FitSession::FitSession(const Mesh& template_mesh, const Sim3& scan_from_template
   template_boundary_ = BoundaryVertexFlags(template_.triangles, template_.num_vertices());
   if (system_ == nullptr) {
     system_ = std::make_shared<ShellSystem>(
-        ComputeShellOperators(aligned_.positions, aligned_.triangles, options_.operators),
+        ComputeShellOperators(template_.positions, template_.triangles, options_.operators),
         options_.shell);
   } else {
     CHECK_EQ(system_->num_vertices(), template_.num_vertices()) << "a system of another template";

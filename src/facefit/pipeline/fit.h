@@ -228,6 +228,13 @@ class FitSession {
   // scans skip the setup (operators, their products, the symbolic analysis).
   FitSession(const Mesh& template_mesh, const Sim3& scan_from_template,
              const ShellFitOptions& options, std::shared_ptr<ShellSystem> system);
+  // The same with a stretched pose (AlignResult::stretched): the rest shape is the template
+  // stretched along its axes, another person's proportions, so the shell holds the face to
+  // those instead of pulling it back to the template's. The operators stay the template's own
+  // (a stretch keeps its Laplacian coordinates: L (P S') = (L P) S' for any linear map S), so
+  // `system` may be any session's on the same template, as for a similarity.
+  FitSession(const Mesh& template_mesh, const StretchedSimilarity& rest_pose,
+             const ShellFitOptions& options, std::shared_ptr<ShellSystem> system);
 
   // Fits the template to `scan` (needs triangles). initial_positions (#V by 3, scan frame; may be
   // null) overrides options.initial_positions. Throws InputError when a part of the template

@@ -75,7 +75,8 @@ PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& 
 
 RefinedFitResult RefineAndFit(const Mesh& template_mesh, const Mesh& scan,
                               const Sim3& scan_from_template, const ShellFitOptions& fit_options,
-                              const PoseRefineOptions& options) {
+                              const PoseRefineOptions& options,
+                              const StretchedSimilarity* rest_pose) {
   if (scan.num_triangles() == 0) ThrowExpected("scan", "a triangle mesh", "no triangles");
   const Stopwatch stopwatch;
   const auto scan_index = std::make_shared<const SurfaceIndex>(scan);
@@ -83,8 +84,11 @@ RefinedFitResult RefineAndFit(const Mesh& template_mesh, const Mesh& scan,
   RefinedFitResult result;
   result.refinement =
       RefinePoseByFit(template_mesh, *scan_index, scan_from_template, fit_options, options);
-  FitSession session(template_mesh, result.refinement.scan_from_template, fit_options,
-                     result.refinement.system);
+  const StretchedSimilarity rest =
+      rest_pose != nullptr && result.refinement.history.empty()
+          ? *rest_pose
+          : StretchedSimilarity::FromSim3(result.refinement.scan_from_template);
+  FitSession session(template_mesh, rest, fit_options, result.refinement.system);
   result.fit = session.Fit(*scan_index);
   result.fit.scan_index = scan_index;
   result.fit.setup_seconds += index_seconds;

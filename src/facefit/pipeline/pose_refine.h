@@ -58,13 +58,16 @@ PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& 
 
 // RefinePoseByFit, then the final fit from the refined pose, with one closest-point index of the
 // scan for both. The index build counts as the fit's setup time, as in FitSession::Fit(const
-// Mesh&). With options.rounds == 0 this is Fit() from `scan_from_template`.
+// Mesh&). With options.rounds == 0 this is Fit() from `scan_from_template`, or from `rest_pose`
+// when given (a stretched pose whose nearest similarity is scan_from_template; refinement
+// rounds replace it by their similarity).
 struct RefinedFitResult {
   PoseRefineResult refinement;
   FitResult fit;
 };
 RefinedFitResult RefineAndFit(const Mesh& template_mesh, const Mesh& scan,
                               const Sim3& scan_from_template, const ShellFitOptions& fit_options,
-                              const PoseRefineOptions& options);
+                              const PoseRefineOptions& options,
+                              const StretchedSimilarity* rest_pose = nullptr);
 
 }  // namespace facefit
