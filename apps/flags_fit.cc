@@ -91,7 +91,8 @@ DEFINE_int32(refine_pose_rounds, 0,
 DEFINE_bool(stretched_rest, false,
             "Fit from the alignment's stretched pose (--stretch): the shell's rest shape is the "
             "template with the face's proportions, not its nearest similarity (true|false; "
-            "better on whole heads, worse on face-only scans: README, 'The stretch step').");
+            "better on whole heads, worse on face-only scans: README, 'The stretched template as "
+            "the fit's rest shape').");
 DEFINE_int32(refine_pose_probe_stages, 3,
              "Annealing stages of each pose-refinement probe fit (>= 1).");
 DEFINE_string(ceres_linear_solver, "sparse_normal_cholesky",

@@ -88,8 +88,9 @@ ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
       if (!align.warning.empty()) std::printf("alignment warning: %s\n", align.warning.c_str());
     }
   }
+  const StretchedSimilarity rest_pose = FitRestPose(align, options.stretched_rest);
   result.run = RefineAndFit(template_mesh, scan, scan_from_template, options.fit, options.refine,
-                            options.stretched_rest ? &align.stretched : nullptr);
+                            &rest_pose);
   if (options.refine.rounds > 0) {
     const PoseRefineResult& refined = result.run.refinement;
     result.alignment["before_refinement"] = Sim3ToJson(scan_from_template);
@@ -104,8 +105,8 @@ ScanFit AlignAndFitScan(const Mesh& template_mesh, const Mesh& scan,
     }
   }
   result.alignment["scan_from_template"] = Sim3ToJson(scan_from_template);
-  result.alignment["rest_shape"] =
-      options.stretched_rest && result.run.refinement.history.empty() ? "stretched" : "similarity";
+  const Eigen::Vector3d& stretch = result.run.rest_pose.stretch;
+  result.alignment["rest_shape"] = stretch.isConstant(stretch(0)) ? "similarity" : "stretched";
   if (options.print) PrintReport(result.run.fit);
   result.verdict = VerdictJson(template_mesh, align, result.run.fit, options.print);
   return result;

@@ -84,11 +84,10 @@ RefinedFitResult RefineAndFit(const Mesh& template_mesh, const Mesh& scan,
   RefinedFitResult result;
   result.refinement =
       RefinePoseByFit(template_mesh, *scan_index, scan_from_template, fit_options, options);
-  const StretchedSimilarity rest =
-      rest_pose != nullptr && result.refinement.history.empty()
-          ? *rest_pose
-          : StretchedSimilarity::FromSim3(result.refinement.scan_from_template);
-  FitSession session(template_mesh, rest, fit_options, result.refinement.system);
+  result.rest_pose = rest_pose != nullptr && result.refinement.history.empty()
+                         ? *rest_pose
+                         : StretchedSimilarity::FromSim3(result.refinement.scan_from_template);
+  FitSession session(template_mesh, result.rest_pose, fit_options, result.refinement.system);
   result.fit = session.Fit(*scan_index);
   result.fit.scan_index = scan_index;
   result.fit.setup_seconds += index_seconds;

@@ -64,6 +64,7 @@ PoseRefineResult RefinePoseByFit(const Mesh& template_mesh, const SurfaceIndex& 
 struct RefinedFitResult {
   PoseRefineResult refinement;
   FitResult fit;
+  StretchedSimilarity rest_pose;  // The pose the final fit's rest shape was placed by.
 };
 RefinedFitResult RefineAndFit(const Mesh& template_mesh, const Mesh& scan,
                               const Sim3& scan_from_template, const ShellFitOptions& fit_options,
