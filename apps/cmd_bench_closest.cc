@@ -149,6 +149,32 @@ Points MakeQueries(const Mesh& scan, int count, unsigned seed) {
   return queries;
 }
 
+// Scan vertices pushed off along their normals by N(0, sigma).
+Points NearSurfaceQueries(const Mesh& scan, int count, double sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_int_distribution<int> vertex(0, scan.num_vertices() - 1);
+  const Points normals = VertexNormals(scan.positions, scan.triangles);
+  Points queries(count, 3);
+  for (int i = 0; i < count; ++i) {
+    const int v = vertex(rng);
+    queries.row(i) = scan.positions.row(v) + sigma * normal(rng) * normals.row(v);
+  }
+  return queries;
+}
+
+// `queries` each moved by `step` in a random direction.
+Points MovedQueries(const Points& queries, double step, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Points moved = queries;
+  for (int i = 0; i < moved.rows(); ++i) {
+    const Eigen::RowVector3d direction(normal(rng), normal(rng), normal(rng));
+    moved.row(i) += step * direction.normalized();
+  }
+  return moved;
+}
+
 template <typename Work>
 double BestSeconds(int repeats, const Work& work) {
   double best = std::numeric_limits<double>::infinity();
@@ -175,10 +201,11 @@ int RunBenchClosest(const std::vector<std::string>& positional) {
   const SurfaceIndex index(scan);
   const double build_seconds = build_stopwatch.Seconds();
   const int boundary = static_cast<int>(BoundaryLoops(scan.triangles, scan.num_vertices()).size());
-  std::printf("scan: %d vertices, %d triangles, %d boundary loops, mean edge %.3f mm; "
-              "index built in %.1f ms\n",
-              scan.num_vertices(), scan.num_triangles(), boundary,
-              MeanEdgeLength(scan.positions, scan.triangles), 1e3 * build_seconds);
+  const double mean_edge = MeanEdgeLength(scan.positions, scan.triangles);
+  std::printf(
+      "scan: %d vertices, %d triangles, %d boundary loops, mean edge %.3f mm; "
+      "index built in %.1f ms\n",
+      scan.num_vertices(), scan.num_triangles(), boundary, mean_edge, 1e3 * build_seconds);
 
   // Brute-force baselines on a small query set, which also checks the index's answers.
   const Points brute_queries = MakeQueries(scan, options.brute_force_queries, options.seed + 1);
@@ -242,7 +269,38 @@ int RunBenchClosest(const std::vector<std::string>& positional) {
     row("exact surface", "all", BestSeconds(options.repeats, [&] {
           checksum += index.ClosestAll(queries).back().distance;
         }), brute_surface_rate);
+    // A fit's queries: template vertices within the fit's RMS (a fifth of an edge here) of the
+    // scan, which move by about a tenth of an edge in a late iteration. Timed afresh, and with
+    // what the call before the move kept (NearbyTriangles); every repeat starts from that state.
+    const Points near = NearSurfaceQueries(scan, count, 0.2 * mean_edge, options.seed + 3);
+    row("near surface", "all",
+        BestSeconds(options.repeats, [&] { checksum += index.ClosestAll(near).back().distance; }),
+        brute_surface_rate);
+    NearbyTriangles primed;
+    index.ClosestAll(near, &primed);
+    const Points moved = MovedQueries(near, 0.1 * mean_edge, options.seed + 4);
+    double moved_seconds = std::numeric_limits<double>::infinity();
+    std::vector<SurfacePoint> moved_answers;
+    long listed = 0;
+    for (int r = 0; r < options.repeats; ++r) {
+      NearbyTriangles nearby = primed;
+      const Stopwatch stopwatch;
+      moved_answers = index.ClosestAll(moved, &nearby);
+      moved_seconds = std::min(moved_seconds, stopwatch.Seconds());
+      listed = nearby.num_listed_answers();
+    }
+    row("near, moved", "all", moved_seconds, brute_surface_rate);
+    std::printf("%-10s (near, moved: %.1f %% of the answers from the lists)\n", "",
+                100.0 * listed / count);
+    const std::vector<SurfacePoint> fresh = index.ClosestAll(moved);
+    for (int i = 0; i < count; ++i) {
+      surface_mismatches += moved_answers[i].distance != fresh[i].distance;
+    }
     VLOG(1) << "checksum " << checksum;
+  }
+  if (surface_mismatches > 0) {
+    std::printf("index disagrees with itself or the brute force on %d surface answers\n",
+                surface_mismatches);
   }
   return surface_mismatches + vertex_mismatches == 0 ? 0 : 1;
 }

@@ -86,6 +86,7 @@ run fit_8k fit --template="$work/t8000.obj" --scan="$work/case_8k/scan.ply" \
   --out_mesh="$work/fit_8k.ply" --out_metrics="$work/fit_8k.json"
 run accuracy bench-fit --bench_fit_sets=synth --bench_fit_cases=3 --bench_fit_poses=exact,sicp \
   --bench_fit_solvers=closed_form --bench_fit_energies=paper,variational
+run closest bench-closest
 
 # --- 2. compare: every variant on one case ----------------------------------------------------
 run compare compare --template="$work/t2000.obj" --scan="$work/case_2k/scan.ply" \
@@ -317,6 +318,14 @@ if sections_all:
     emit()
     emit("```")
     emit(text("accuracy.out"))
+    emit("```")
+    emit()
+    emit("Closest points on a 100k-point synthetic scan (`bench-closest`; the fit's pairs are the "
+         "'near, moved' row: queries near the scan, each answered again after a small move from "
+         "what the last call kept):")
+    emit()
+    emit("```")
+    emit(text("closest.out"))
     emit("```")
     emit()
 

@@ -136,10 +136,9 @@ Points MixedQueries(const Mesh& mesh, int count, unsigned seed) {
   return queries;
 }
 
+// `all`: an index's answers for `queries` on `mesh`.
 void ExpectMatchesBruteForce(const Mesh& mesh, const Points& queries,
-                             const std::vector<int>& hints = {}) {
-  const SurfaceIndex index(mesh);
-  const std::vector<SurfacePoint> all = index.ClosestAll(queries, hints);
+                             const std::vector<SurfacePoint>& all) {
   ASSERT_EQ(static_cast<int>(all.size()), queries.rows());
   int different_triangle = 0;
   for (int i = 0; i < queries.rows(); ++i) {
@@ -164,6 +163,10 @@ void ExpectMatchesBruteForce(const Mesh& mesh, const Points& queries,
   EXPECT_LT(different_triangle, queries.rows() / 5);
 }
 
+void ExpectMatchesBruteForce(const Mesh& mesh, const Points& queries) {
+  ExpectMatchesBruteForce(mesh, queries, SurfaceIndex(mesh).ClosestAll(queries));
+}
+
 TEST(SurfaceIndex, ExactAgainstBruteForceOnUnequalTriangles) {
   const Mesh mesh = UnequalScanMesh(1);
   ASSERT_GT(mesh.num_triangles(), 2000);
@@ -186,16 +189,54 @@ TEST(SurfaceIndex, HintsAnywhereLeaveTheAnswerExact) {
   // brute force's.
   const Mesh mesh = UnequalScanMesh(7);
   const Points queries = MixedQueries(mesh, 4000, 8);
+  const SurfaceIndex index(mesh);
   std::mt19937 rng(9);
   std::uniform_int_distribution<int> any_triangle(-1, mesh.num_triangles() - 1);
-  std::vector<int> random_hints(queries.rows());
-  for (int& hint : random_hints) hint = any_triangle(rng);
-  ExpectMatchesBruteForce(mesh, queries, random_hints);
-  std::vector<int> answers(queries.rows());
+  std::vector<SurfacePoint> from_random_hints, from_answers;
   for (int i = 0; i < queries.rows(); ++i) {
-    answers[i] = BruteForce(mesh, queries.row(i).transpose()).triangle;
+    const Eigen::Vector3d q = queries.row(i).transpose();
+    from_random_hints.push_back(index.Closest(q, any_triangle(rng)));
+    from_answers.push_back(index.Closest(q, BruteForce(mesh, q).triangle));
   }
-  ExpectMatchesBruteForce(mesh, queries, answers);
+  ExpectMatchesBruteForce(mesh, queries, from_random_hints);
+  ExpectMatchesBruteForce(mesh, queries, from_answers);
+}
+
+TEST(SurfaceIndex, NearbyTrianglesKeepMovingQueriesExact) {
+  // Queries near the surface, inside its box and far outside it, moved between calls by steps
+  // from a hundredth of a grid cell to jumps across the box: every call's answers are the brute
+  // force's, at any scale, and both ways of answering (the lists, the tree) are taken.
+  const Mesh unit_mesh = UnequalScanMesh(11);
+  const Points start = MixedQueries(unit_mesh, 1500, 12);
+  for (double s : {1e-3, 1.0, 1e3}) {
+    Mesh mesh = unit_mesh;
+    mesh.positions = s * unit_mesh.positions;
+    const SurfaceIndex index(mesh);
+    NearbyTriangles nearby;
+    std::mt19937 rng(13);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    Points queries = s * start;
+    for (double step : {0.0, 3e-4, 1e-3, 1e-2, 3e-2, 0.3}) {
+      for (int i = 0; i < queries.rows(); ++i) {
+        for (int d = 0; d < 3; ++d) queries(i, d) += s * step * normal(rng);
+      }
+      SCOPED_TRACE("scale " + std::to_string(s) + ", step " + std::to_string(step));
+      ExpectMatchesBruteForce(mesh, queries, index.ClosestAll(queries, &nearby));
+    }
+    EXPECT_GT(nearby.num_listed_answers(), queries.rows());
+    EXPECT_GT(nearby.num_searches(), queries.rows());
+    EXPECT_EQ(nearby.num_listed_answers() + nearby.num_searches(), 6 * queries.rows());
+  }
+}
+
+TEST(SurfaceIndex, NearbyTrianglesStartOverForAnotherQueryCount) {
+  const Mesh mesh = UnequalScanMesh(5);
+  const SurfaceIndex index(mesh);
+  NearbyTriangles nearby;
+  const Points many = MixedQueries(mesh, 800, 6), few = MixedQueries(mesh, 300, 7);
+  ExpectMatchesBruteForce(mesh, many, index.ClosestAll(many, &nearby));
+  ExpectMatchesBruteForce(mesh, few, index.ClosestAll(few, &nearby));
+  EXPECT_EQ(nearby.num_listed_answers() + nearby.num_searches(), few.rows());
 }
 
 TEST(SurfaceIndex, ClosestAllEqualsClosest) {

@@ -84,13 +84,14 @@ double Pairs::AcceptedRms() const {
 
 Pairs FindPairs(const Points& query_points, const Points& query_normals,
                 const std::vector<bool>& query_on_boundary, const SurfaceIndex& scan,
-                const PairOptions& options, const std::vector<int>& hints) {
+                const PairOptions& options, NearbyTriangles* nearby) {
   options.Check();
   const int n = static_cast<int>(query_points.rows());
   CHECK(query_normals.rows() == 0 || query_normals.rows() == n);
   CHECK(query_on_boundary.empty() || static_cast<int>(query_on_boundary.size()) == n);
 
-  const std::vector<SurfacePoint> closest = scan.ClosestAll(query_points, hints);
+  const std::vector<SurfacePoint> closest =
+      nearby != nullptr ? scan.ClosestAll(query_points, nearby) : scan.ClosestAll(query_points);
   Pairs pairs;
   pairs.target.resize(n, 3);
   pairs.target_normal.resize(n, 3);

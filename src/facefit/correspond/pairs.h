@@ -65,11 +65,11 @@ struct Pairs {
 
 // Pairs every row of `query_points` with its closest point on `scan`. `query_normals` (#Q by 3,
 // unit) may be empty, which disables the normal test; `query_on_boundary` (#Q) may be empty,
-// which disables the template-boundary test. `hints` (empty, or a scan triangle or -1 per
-// query; e.g. the `triangle` of pairs found before the queries moved a little) only speed the
-// search up (SurfaceIndex::Closest).
+// which disables the template-boundary test. `nearby` (may be null) keeps what this search
+// learnt for the next one when the same queries will have moved a little; it only speeds the
+// search up (SurfaceIndex::ClosestAll).
 Pairs FindPairs(const Points& query_points, const Points& query_normals,
                 const std::vector<bool>& query_on_boundary, const SurfaceIndex& scan,
-                const PairOptions& options, const std::vector<int>& hints = {});
+                const PairOptions& options, NearbyTriangles* nearby = nullptr);
 
 }  // namespace facefit

@@ -78,6 +78,83 @@ void BoundingSphere(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Ei
   *radius = std::max({(a - *centre).norm(), (b - *centre).norm(), (c - *centre).norm()});
 }
 
+// A slot names a triangle by its level (top bits) and its place in the level's tree order.
+constexpr int kSlotLevelShift = 26;
+constexpr std::uint32_t kSlotPlaceMask = (1u << kSlotLevelShift) - 1;
+
+std::uint32_t Slot(int level, size_t place) {
+  return (static_cast<std::uint32_t>(level) << kSlotLevelShift) | static_cast<std::uint32_t>(place);
+}
+
+// A triangle's lower bound from the query and its slot.
+using BoundedSlot = std::pair<double, std::uint32_t>;
+
+// nanoflann result set that keeps, of the triangles whose bounding-sphere lower bound
+// |q - c_t| - r_t (clamped at 0) from the query is at most `radius`, the kCapacity + 1 of the
+// lowest lower bounds, over the levels it is given one after the other: a max-heap in `kept`.
+// Once it is full, a triangle can only enter below the heap's top, so nanoflann need report only
+// centres within that (or `radius`) plus the level's largest radius; every triangle it does not
+// report, or that leaves the heap, has a lower bound of at least Reach().
+class NearestTriangleCollector {
+ public:
+  NearestTriangleCollector(double radius, std::vector<BoundedSlot>* kept)
+      : radius_(radius), kept_(kept) {
+    kept_->clear();
+  }
+
+  void SetLevel(const Level* level, int level_index) {
+    level_ = level;
+    level_index_ = level_index;
+    UpdateWorst();
+  }
+
+  bool addPoint(double centre_squared_distance, std::uint32_t i) {
+    const double lower_bound = std::max(0.0, std::sqrt(centre_squared_distance) - level_->radii[i]);
+    if (lower_bound > Reach() || (Full() && lower_bound == Reach())) return true;
+    kept_->emplace_back(lower_bound, Slot(level_index_, i));
+    std::push_heap(kept_->begin(), kept_->end());
+    if (kept_->size() > kHeld) {
+      std::pop_heap(kept_->begin(), kept_->end());
+      kept_->pop_back();
+    }
+    if (Full()) UpdateWorst();
+    return true;
+  }
+  double worstDist() const { return worst_; }
+  bool full() const { return true; }
+
+  // Whether any triangle of `level` can enter the heap.
+  bool LevelCanEnter(const Level& level, const Eigen::Vector3d& query) const {
+    const double reach = (Reach() + level.max_radius) * (1.0 + kBoundSlack);
+    return level.centre_box.squaredExteriorDistance(query) <= reach * reach;
+  }
+  bool Full() const { return kept_->size() == kHeld; }
+  // No triangle left out of the heap has a lower lower bound (the heap's top, once full).
+  double Reach() const { return Full() ? kept_->front().first : radius_; }
+
+ private:
+  static constexpr size_t kHeld = NearbyTriangles::kCapacity + 1;
+
+  void UpdateWorst() {
+    const double reach = (Reach() + level_->max_radius) * (1.0 + kBoundSlack);
+    worst_ = reach * reach;
+  }
+
+  const double radius_;
+  std::vector<BoundedSlot>* kept_;
+  const Level* level_ = nullptr;
+  int level_index_ = 0;
+  double worst_ = std::numeric_limits<double>::infinity();
+};
+
+// The closest of some triangles found so far.
+struct BestTriangle {
+  double squared = std::numeric_limits<double>::infinity();
+  int triangle = -1;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d barycentric = Eigen::Vector3d::Zero();
+};
+
 // nanoflann result set that does the exact search within one level (see the header for why it is
 // exact). nanoflann reports every centre closer than sqrt(worstDist()); each reported triangle is
 // tested exactly, and worstDist() shrinks as the best distance does.
@@ -123,10 +200,9 @@ class ClosestTriangleSearch {
     return level.centre_box.squaredExteriorDistance(query_) <= reach * reach * (1.0 + kBoundSlack);
   }
 
-  double best_squared() const { return best_squared_; }
-  int best_triangle() const { return best_triangle_; }
-  const Eigen::Vector3d& best_point() const { return best_point_; }
-  const Eigen::Vector3d& best_barycentric() const { return best_barycentric_; }
+  BestTriangle Best() const {
+    return {best_squared_, best_triangle_, best_point_, best_barycentric_};
+  }
 
  private:
   void UpdateWorst() {
@@ -182,6 +258,10 @@ std::vector<int> SpatialOrder(const Points& queries) {
   return order;
 }
 
+// A query whose list fell short of its closest triangle lists again once it has moved this many
+// median triangle radii.
+constexpr double kNearbyReach = 1.0;
+
 // Below this many queries per thread, starting a thread costs more than it saves.
 constexpr int kMinQueriesPerThread = 256;
 
@@ -219,6 +299,9 @@ struct SurfaceIndex::Impl {
   // boundary_edges(f, k): the edge of f opposite corner k has no other triangle.
   Eigen::Matrix<bool, Eigen::Dynamic, 3, Eigen::RowMajor> boundary_edges;
   std::vector<Level> levels;  // Ascending radius.
+  // How far a query whose list fell short moves before it lists again: kNearbyReach median
+  // triangle radii.
+  double nearby_reach = 0.0;
   PackedPoints vertices;  // In vertex_tree's order.
   std::unique_ptr<KdTree> vertex_tree;
   std::vector<std::uint32_t> vertex_from_tree_order;  // Mesh vertex of every tree point.
@@ -226,7 +309,14 @@ struct SurfaceIndex::Impl {
   void BuildLevels();
   void BuildBoundaryTables();
   void BuildVertexTree();
-  SurfacePoint Finish(const Eigen::Vector3d& query, const ClosestTriangleSearch& search) const;
+  double SquaredDistanceTo(const Eigen::Vector3d& query, int triangle) const;
+  BestTriangle Search(const Eigen::Vector3d& query, int hint) const;
+  void TestListed(const Eigen::Vector3d& query, double moved, const NearbyTriangles::Listed* listed,
+                  int count, BestTriangle* best) const;
+  BestTriangle SearchNearby(const Eigen::Vector3d& query, NearbyTriangles::Query* state,
+                            NearbyTriangles::Listed* listed, std::vector<BoundedSlot>* found,
+                            bool* from_list) const;
+  SurfacePoint Finish(const Eigen::Vector3d& query, const BestTriangle& best) const;
 };
 
 void SurfaceIndex::Impl::BuildLevels() {
@@ -244,6 +334,7 @@ void SurfaceIndex::Impl::BuildLevels() {
   std::nth_element(sorted.begin(), sorted.begin() + num_triangles / 2, sorted.end());
   double unit = sorted[num_triangles / 2];
   if (!(unit > 0.0)) unit = *std::max_element(radii.begin(), radii.end());
+  nearby_reach = kNearbyReach * unit;
   std::map<int, std::vector<int>> members;
   for (int f = 0; f < num_triangles; ++f) {
     const int level = unit > 0.0 && radii[f] > 2.0 * unit
@@ -252,8 +343,10 @@ void SurfaceIndex::Impl::BuildLevels() {
     members[level].push_back(f);
   }
   // Each tree keeps a reference to its level's centres: no reallocation after this.
+  CHECK_LE(members.size(), size_t{1} << (32 - kSlotLevelShift)) << "levels do not fit a slot";
   levels.reserve(members.size());
   for (const auto& [unused_level, faces] : members) {
+    CHECK_LE(faces.size(), size_t{kSlotPlaceMask} + 1) << "a level's triangles do not fit a slot";
     Level& level = levels.emplace_back();
     level.centres.xyz.resize(3 * faces.size());
     for (size_t p = 0; p < faces.size(); ++p) {
@@ -294,15 +387,131 @@ void SurfaceIndex::Impl::BuildVertexTree() {
   vertex_from_tree_order = StoreInTreeOrder(vertex_tree.get(), &vertices);
 }
 
+double SurfaceIndex::Impl::SquaredDistanceTo(const Eigen::Vector3d& query, int triangle) const {
+  Eigen::Vector3d point, barycentric;
+  return ClosestPointOnTriangle(query, positions.row(triangles(triangle, 0)).transpose(),
+                                positions.row(triangles(triangle, 1)).transpose(),
+                                positions.row(triangles(triangle, 2)).transpose(), &point,
+                                &barycentric);
+}
+
+BestTriangle SurfaceIndex::Impl::Search(const Eigen::Vector3d& query, int hint) const {
+  ClosestTriangleSearch search(query);
+  if (hint >= 0) {
+    CHECK_LT(hint, triangles.rows()) << "closest-point hint is not a triangle";
+    const auto corner = [&](int k) -> Eigen::Vector3d {
+      return positions.row(triangles(hint, k)).transpose();
+    };
+    search.Seed(hint, corner(0), corner(1), corner(2));
+  }
+  const nanoflann::SearchParams params(0, 0.0f, false);
+  for (const Level& level : levels) {
+    if (!search.LevelCanImprove(level)) continue;
+    search.SetLevel(&level);
+    level.tree->findNeighbors(search, query.data(), params);
+  }
+  return search.Best();
+}
+
+// Tests the listed triangles in the order of their lower bounds at the list's origin; the query
+// has `moved` from there, so a lower bound here is at least the listed one minus `moved`, and
+// the rest of the list cannot beat *best once that exceeds it.
+void SurfaceIndex::Impl::TestListed(const Eigen::Vector3d& query, double moved,
+                                    const NearbyTriangles::Listed* listed, int count,
+                                    BestTriangle* best) const {
+  for (int k = 0; k < count; ++k) {
+    const double lower_bound = listed[k].lower_bound - moved;
+    if (lower_bound > 0.0 && lower_bound * lower_bound >= best->squared) break;
+    const Level& level = levels[listed[k].slot >> kSlotLevelShift];
+    const size_t place = listed[k].slot & kSlotPlaceMask;
+    const double* corner = &level.corners[9 * place];
+    Eigen::Vector3d point, barycentric;
+    const double squared =
+        ClosestPointOnTriangle(query, Eigen::Map<const Eigen::Vector3d>(corner),
+                               Eigen::Map<const Eigen::Vector3d>(corner + 3),
+                               Eigen::Map<const Eigen::Vector3d>(corner + 6), &point, &barycentric);
+    if (squared < best->squared) *best = {squared, level.triangles[place], point, barycentric};
+  }
+}
+
+// NearbyTriangles' rule (closest_point.h): the answer from the list while the query stays close
+// enough to where the list was made. Else a new list at the query (the triangles of the lowest
+// lower bounds), whose best triangle is the answer when it lies within the list's reach. A query
+// whose list did not reach its closest triangle (far above a dense surface, more triangles nearly
+// as close than a list holds) searches the tree from its last answer until it has moved
+// nearby_reach from there.
+BestTriangle SurfaceIndex::Impl::SearchNearby(const Eigen::Vector3d& query,
+                                              NearbyTriangles::Query* state,
+                                              NearbyTriangles::Listed* listed,
+                                              std::vector<BoundedSlot>* found,
+                                              bool* from_list) const {
+  const double moved = (query - state->origin).norm();
+  *from_list = false;
+  if (state->count > 0 && moved < state->reach) {
+    BestTriangle best;
+    TestListed(query, moved, listed, state->count, &best);
+    if (std::sqrt(best.squared) + moved < state->reach * (1.0 - kBoundSlack)) {
+      *from_list = true;
+      return best;
+    }
+  }
+  if (state->count == 0 && state->triangle >= 0 && moved < nearby_reach) {
+    const BestTriangle best = Search(query, state->triangle);
+    state->distance = std::sqrt(best.squared);
+    state->triangle = best.triangle;
+    return best;
+  }
+  // The closest triangle is no farther than the best one known here, so the list need reach
+  // only that far and a little beyond (how far the query may move before it lists again).
+  BestTriangle known;
+  if (state->triangle >= 0) {
+    known.squared = SquaredDistanceTo(query, state->triangle);
+    known.triangle = state->triangle;
+  } else {
+    known = Search(query, -1);
+  }
+  NearestTriangleCollector collector(std::sqrt(known.squared) + nearby_reach, found);
+  const nanoflann::SearchParams params(0, 0.0f, false);
+  for (size_t l = 0; l < levels.size(); ++l) {
+    if (!collector.LevelCanEnter(levels[l], query)) continue;
+    collector.SetLevel(&levels[l], static_cast<int>(l));
+    levels[l].tree->findNeighbors(collector, query.data(), params);
+  }
+  // A full heap's top is left out of the list too.
+  const double reach = collector.Reach();
+  if (collector.Full()) {
+    std::pop_heap(found->begin(), found->end());
+    found->pop_back();
+  }
+  std::sort(found->begin(), found->end());
+  const int count = static_cast<int>(found->size());
+  for (int k = 0; k < count; ++k) {
+    const double lower_bound = (*found)[k].first;
+    float rounded = static_cast<float>(lower_bound);
+    if (rounded > lower_bound) rounded = std::nextafter(rounded, 0.0f);
+    listed[k] = {rounded, (*found)[k].second};
+  }
+  BestTriangle best;
+  TestListed(query, 0.0, listed, count, &best);
+  if (std::sqrt(best.squared) < reach * (1.0 - kBoundSlack)) {
+    *state = {query, reach, std::sqrt(best.squared), best.triangle, count};
+    return best;
+  }
+  // The list stops short of the closest triangle: the tree's exact search.
+  best = Search(query, known.triangle);
+  *state = {query, 0.0, std::sqrt(best.squared), best.triangle, 0};
+  return best;
+}
+
 SurfacePoint SurfaceIndex::Impl::Finish(const Eigen::Vector3d& query,
-                                        const ClosestTriangleSearch& search) const {
+                                        const BestTriangle& best) const {
   SurfacePoint result;
-  const int f = search.best_triangle();
+  const int f = best.triangle;
   CHECK_GE(f, 0) << "closest point of a non-finite query " << query.transpose();
   result.triangle = f;
-  result.point = search.best_point();
-  result.barycentric = search.best_barycentric();
-  result.distance = std::sqrt(search.best_squared());
+  result.point = best.point;
+  result.barycentric = best.barycentric;
+  result.distance = std::sqrt(best.squared);
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
   for (int k = 0; k < 3; ++k) {
     normal += result.barycentric(k) * vertex_normals.row(triangles(f, k)).transpose();
@@ -348,34 +557,51 @@ SurfaceIndex::SurfaceIndex(SurfaceIndex&&) noexcept = default;
 SurfaceIndex& SurfaceIndex::operator=(SurfaceIndex&&) noexcept = default;
 
 SurfacePoint SurfaceIndex::Closest(const Eigen::Vector3d& query, int hint) const {
-  ClosestTriangleSearch search(query);
-  if (hint >= 0) {
-    CHECK_LT(hint, impl_->triangles.rows()) << "closest-point hint is not a triangle";
-    const auto corner = [&](int k) -> Eigen::Vector3d {
-      return impl_->positions.row(impl_->triangles(hint, k)).transpose();
-    };
-    search.Seed(hint, corner(0), corner(1), corner(2));
-  }
-  const nanoflann::SearchParams params(0, 0.0f, false);
-  for (const Level& level : impl_->levels) {
-    if (!search.LevelCanImprove(level)) continue;
-    search.SetLevel(&level);
-    level.tree->findNeighbors(search, query.data(), params);
-  }
-  return impl_->Finish(query, search);
+  return impl_->Finish(query, impl_->Search(query, hint));
 }
 
-std::vector<SurfacePoint> SurfaceIndex::ClosestAll(const Points& queries,
-                                                   const std::vector<int>& hints) const {
-  CHECK(hints.empty() || hints.size() == static_cast<size_t>(queries.rows()));
+std::vector<SurfacePoint> SurfaceIndex::ClosestAll(const Points& queries) const {
   std::vector<SurfacePoint> results(queries.rows());
   const std::vector<int> order = SpatialOrder(queries);
   ParallelChunks(static_cast<int>(queries.rows()), kMinQueriesPerThread, [&](int begin, int end) {
     for (int k = begin; k < end; ++k) {
       const int q = order[k];
-      results[q] = Closest(queries.row(q).transpose(), hints.empty() ? -1 : hints[q]);
+      results[q] = Closest(queries.row(q).transpose());
     }
   });
+  return results;
+}
+
+std::vector<SurfacePoint> SurfaceIndex::ClosestAll(const Points& queries,
+                                                   NearbyTriangles* nearby) const {
+  const int count = static_cast<int>(queries.rows());
+  if (static_cast<int>(nearby->queries_.size()) != count) {
+    *nearby = NearbyTriangles();
+    nearby->queries_.resize(count);
+    nearby->listed_.resize(static_cast<size_t>(count) * NearbyTriangles::kCapacity);
+    // The queries move little between calls: their first order stays a good one.
+    nearby->order_ = SpatialOrder(queries);
+  }
+  std::vector<SurfacePoint> results(count);
+  std::atomic<long> listed_answers{0};
+  ParallelChunks(count, kMinQueriesPerThread, [&](int begin, int end) {
+    std::vector<BoundedSlot> found;
+    long listed_here = 0;
+    for (int k = begin; k < end; ++k) {
+      // What is kept about a query is stored in the queries' spatial order, for locality.
+      const int q = nearby->order_[k];
+      const size_t first = static_cast<size_t>(k) * NearbyTriangles::kCapacity;
+      const Eigen::Vector3d query = queries.row(q).transpose();
+      bool listed = false;
+      results[q] =
+          impl_->Finish(query, impl_->SearchNearby(query, &nearby->queries_[k],
+                                                   &nearby->listed_[first], &found, &listed));
+      listed_here += listed;
+    }
+    listed_answers += listed_here;
+  });
+  nearby->num_listed_answers_ += listed_answers;
+  nearby->num_searches_ += count - listed_answers;
   return results;
 }
 

@@ -15,11 +15,14 @@
 // reported triangle exactly misses no triangle closer than U. A level whose centres' bounding box
 // is farther than U + R is skipped. The bounds get a relative slack of 1e-9, far above rounding.
 // The levels keep a few large or skinny triangles from widening the search around the many
-// small ones: a mix of triangle sizes costs little.
+// small ones: a mix of triangle sizes costs little. Queries that move a little from one call to
+// the next (a fit's iterations) are answered from short lists kept per query (NearbyTriangles),
+// exact by the same bound.
 //
 // Thread safety: const methods may be called concurrently.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -45,6 +48,46 @@ struct SurfacePoint {
   bool on_boundary = false;
 };
 
+// What SurfaceIndex::ClosestAll(queries, nearby) keeps per query between calls. A call that
+// searches the tree for a query at q also lists the triangles nearest q, up to kCapacity of them
+// by their bounding-sphere lower bound |q - c_t| - r_t, with `reach`: a bound below every
+// unlisted triangle's distance from q. At a later call the query sits at q' = q + delta; the
+// distance to a triangle is 1-Lipschitz, so every unlisted triangle is at least reach - |delta|
+// from q', and the best listed triangle, when closer than that, is the exact answer. Otherwise
+// the query searches the tree again and relists. The lists are tested in the order of their lower
+// bounds, which move by at most |delta| too, so a test stops after the first few triangles.
+class NearbyTriangles {
+ public:
+  // Most triangles listed per query: their lower bounds grow with the list, so a longer list
+  // reaches farther (fewer searches) at the price of memory (8 bytes a triangle).
+  static constexpr int kCapacity = 32;
+
+  // Answers taken from the lists and answers that searched the tree, over all calls so far.
+  long num_listed_answers() const { return num_listed_answers_; }
+  long num_searches() const { return num_searches_; }
+
+ private:
+  friend class SurfaceIndex;
+  struct Query {
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // Where the list was made.
+    double reach = 0.0;     // Every unlisted triangle is farther than this from `origin`.
+    double distance = 0.0;  // The last answer's distance.
+    int triangle = -1;      // The last answer's triangle, the next search's hint (-1: none).
+    int count = 0;          // Listed triangles.
+  };
+  // A listed triangle: its lower bound at the query's `origin` (rounded down to a float, so that
+  // a query's first few fill one cache line) and its place in the index.
+  struct Listed {
+    float lower_bound = 0.0f;
+    std::uint32_t slot = 0;
+  };
+  std::vector<Query> queries_;
+  std::vector<Listed> listed_;  // kCapacity per query, ascending lower bound.
+  std::vector<int> order_;      // Spatial order of the queries, from the first call.
+  long num_listed_answers_ = 0;
+  long num_searches_ = 0;
+};
+
 class SurfaceIndex {
  public:
   // Indexes `mesh` (positions and triangles; its vertex normals when present, else area-weighted
@@ -60,10 +103,13 @@ class SurfaceIndex {
   // faster when it is near the answer, such as the query's closest triangle before it moved a
   // little: its distance bounds the search from the start. A tie with the hint keeps the hint.
   SurfacePoint Closest(const Eigen::Vector3d& query, int hint = -1) const;
-  // Closest() for every row of `queries` (#Q by 3), spread over all cores. Size #Q. `hints`:
-  // empty, or one triangle (or -1) per query.
-  std::vector<SurfacePoint> ClosestAll(const Points& queries,
-                                       const std::vector<int>& hints = {}) const;
+  // Closest() for every row of `queries` (#Q by 3), spread over all cores. Size #Q.
+  std::vector<SurfacePoint> ClosestAll(const Points& queries) const;
+  // The same for queries that move a little from one call to the next (a fit's template
+  // vertices between iterations): `nearby` keeps what the last call learnt about each query (see
+  // NearbyTriangles) and answers most of them without a tree search; the answers are as exact as
+  // Closest()'s. `nearby` starts empty, belongs to this index, and starts over when #Q changes.
+  std::vector<SurfacePoint> ClosestAll(const Points& queries, NearbyTriangles* nearby) const;
 
   // Nearest vertex only (no surface projection), over all vertices (referenced or not); sets
   // *squared_distance when given.

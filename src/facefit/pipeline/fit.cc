@@ -171,7 +171,7 @@ FitResult FitSession::Fit(const Mesh& scan, const Points* initial_positions) {
 }
 
 Pairs FitSession::FindPairs(const SurfaceIndex& scan_index, const Points& displacements,
-                            const std::vector<int>& hints) const {
+                            NearbyTriangles* nearby) const {
   PairOptions pair_options;
   pair_options.max_normal_angle_deg = options_.max_normal_angle_deg;
   pair_options.reject_scan_boundary = options_.reject_scan_boundary;
@@ -180,7 +180,7 @@ Pairs FitSession::FindPairs(const SurfaceIndex& scan_index, const Points& displa
   pair_options.max_distance_median_multiple = options_.max_distance_median_multiple;
   const Points positions = aligned_.positions + displacements;
   return facefit::FindPairs(positions, VertexNormals(positions, aligned_.triangles),
-                            template_boundary_, scan_index, pair_options, hints);
+                            template_boundary_, scan_index, pair_options, nearby);
 }
 
 FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positions) {
@@ -218,12 +218,12 @@ FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positi
   const double update_start = system_->update_seconds();
   const double solve_start = system_->solve_seconds();
 
-  // Each iteration moves the vertices a little: the last pairs' triangles seed the search.
-  std::vector<int> hints;
+  // Each iteration moves the vertices a little: most keep the closest triangle of the triangles
+  // listed near them the last time.
+  NearbyTriangles nearby;
   auto find_pairs = [&](const Points& displacements) {
     const Stopwatch pair_stopwatch;
-    Pairs pairs = FindPairs(scan, displacements, hints);
-    hints = pairs.triangle;
+    Pairs pairs = FindPairs(scan, displacements, &nearby);
     result.pair_seconds += pair_stopwatch.Seconds();
     return pairs;
   };

@@ -245,9 +245,9 @@ class FitSession {
 
   // The pairs Fit() finds at rest + displacements (#V by 3, scan frame): closest points with
   // the options' rejection rules. Lets a caller solve Fit()'s first linear problem itself
-  // (facefit compare solves it with every backend). `hints`: see facefit::FindPairs.
+  // (facefit compare solves it with every backend). `nearby`: see facefit::FindPairs.
   Pairs FindPairs(const SurfaceIndex& scan_index, const Points& displacements,
-                  const std::vector<int>& hints = {}) const;
+                  NearbyTriangles* nearby = nullptr) const;
 
   // The template in the scan's frame (the rest shape).
   const Mesh& aligned_template() const { return aligned_; }
