@@ -133,24 +133,14 @@ Mesh MakeRangeScan(int grid, unsigned seed) {
   return RemoveDegenerateAndUnreferenced(mesh).mesh;
 }
 
-// Template-vertex-like queries: random scan points moved along the normal by N(0, 3 mm) and
-// sideways by N(0, 1 mm), as a roughly aligned template sits around a scan.
-Points MakeQueries(const Mesh& scan, int count, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  std::uniform_int_distribution<int> vertex(0, scan.num_vertices() - 1);
-  const Points normals = VertexNormals(scan.positions, scan.triangles);
-  Points queries(count, 3);
-  for (int i = 0; i < count; ++i) {
-    const int v = vertex(rng);
-    queries.row(i) = scan.positions.row(v) + 3.0 * normal(rng) * normals.row(v) +
-                     Eigen::RowVector3d(normal(rng), normal(rng), normal(rng));
-  }
-  return queries;
-}
+// How far (mm) the queries of a roughly aligned template lie from the scan, along its normals and
+// sideways.
+constexpr double kAlignedAlong = 3.0, kAlignedSideways = 1.0;
 
-// Scan vertices pushed off along their normals by N(0, sigma).
-Points NearSurfaceQueries(const Mesh& scan, int count, double sigma, unsigned seed) {
+// Random scan points moved along the normal by N(0, along) and sideways by N(0, sideways):
+// along 3 mm and sideways 1 mm is how a roughly aligned template sits around a scan, a fifth of an
+// edge along and none sideways how a fitted one does.
+Points MakeQueries(const Mesh& scan, int count, double along, double sideways, unsigned seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_int_distribution<int> vertex(0, scan.num_vertices() - 1);
@@ -158,7 +148,8 @@ Points NearSurfaceQueries(const Mesh& scan, int count, double sigma, unsigned se
   Points queries(count, 3);
   for (int i = 0; i < count; ++i) {
     const int v = vertex(rng);
-    queries.row(i) = scan.positions.row(v) + sigma * normal(rng) * normals.row(v);
+    queries.row(i) = scan.positions.row(v) + along * normal(rng) * normals.row(v);
+    queries.row(i) += sideways * Eigen::RowVector3d(normal(rng), normal(rng), normal(rng));
   }
   return queries;
 }
@@ -208,7 +199,8 @@ int RunBenchClosest(const std::vector<std::string>& positional) {
       scan.num_vertices(), scan.num_triangles(), boundary, mean_edge, 1e3 * build_seconds);
 
   // Brute-force baselines on a small query set, which also checks the index's answers.
-  const Points brute_queries = MakeQueries(scan, options.brute_force_queries, options.seed + 1);
+  const Points brute_queries = MakeQueries(scan, options.brute_force_queries, kAlignedAlong,
+                                           kAlignedSideways, options.seed + 1);
   std::vector<double> brute_distance(brute_queries.rows());
   const double brute_surface_seconds = BestSeconds(1, [&] {
     for (int i = 0; i < brute_queries.rows(); ++i) {
@@ -250,7 +242,8 @@ int RunBenchClosest(const std::vector<std::string>& positional) {
   std::printf("%-10s %-16s %-8s %14s %12s %14s\n", "queries", "search", "threads", "queries/s",
               "us/query", "x brute force");
   for (int count : options.query_counts) {
-    const Points queries = MakeQueries(scan, count, options.seed + 2);
+    const Points queries =
+        MakeQueries(scan, count, kAlignedAlong, kAlignedSideways, options.seed + 2);
     auto row = [&](const char* search, const char* threads, double seconds, double baseline) {
       const double rate = count / seconds;
       std::printf("%-10d %-16s %-8s %14.0f %12.3f %14.0f\n", count, search, threads, rate,
@@ -272,7 +265,7 @@ int RunBenchClosest(const std::vector<std::string>& positional) {
     // A fit's queries: template vertices within the fit's RMS (a fifth of an edge here) of the
     // scan, which move by about a tenth of an edge in a late iteration. Timed afresh, and with
     // what the call before the move kept (NearbyTriangles); every repeat starts from that state.
-    const Points near = NearSurfaceQueries(scan, count, 0.2 * mean_edge, options.seed + 3);
+    const Points near = MakeQueries(scan, count, 0.2 * mean_edge, 0.0, options.seed + 3);
     row("near surface", "all",
         BestSeconds(options.repeats, [&] { checksum += index.ClosestAll(near).back().distance; }),
         brute_surface_rate);
