@@ -49,6 +49,14 @@ void CheckGaussNewtonOptions(const std::string& where, int max_steps, double ste
 }
 
 // The rotation by the angle-axis vector `omega`.
+// *centred = `points` about `pivot`; returns their RMS distance from it under `weights` (summing to
+// `total`), the length that makes a Gauss-Newton step's unknowns and residuals unit-free.
+double CentredAbout(const Points& points, const Eigen::Vector3d& pivot,
+                    const Eigen::VectorXd& weights, double total, Points* centred) {
+  *centred = points.rowwise() - pivot.transpose();
+  return std::sqrt((centred->rowwise().squaredNorm().transpose() * weights)(0) / total);
+}
+
 Eigen::Matrix3d RotationOf(const Eigen::Vector3d& omega) {
   const double angle = omega.norm();
   return angle > 0.0 ? Eigen::AngleAxisd(angle, omega / angle).toRotationMatrix()
@@ -163,10 +171,8 @@ bool EstimateSimilarityPointToPlane(const Points& source, const Points& target,
       const Eigen::Vector3d n = options.plane_normal.normalized();
       m -= n.dot(m - options.plane_point) * n;
     }
-    Points centred = moved;
-    centred.rowwise() -= m.transpose();
-    const double length =
-        std::sqrt((centred.rowwise().squaredNorm().transpose() * weights)(0) / total);
+    Points centred;
+    const double length = CentredAbout(moved, m, weights, total, &centred);
     if (!(length > 0.0)) return false;
 
     // Unknowns (omega, tau / length[, sigma]), all unit-free; residuals divided by length.
@@ -270,10 +276,8 @@ bool EstimateStretchedSimilarityPointToPlane(const Points& source, const Points&
   for (int step = 0; step < options.max_steps; ++step) {
     const Points moved = pose.Apply(source);
     const Eigen::Vector3d m = (moved.transpose() * weights) / total;
-    Points centred = moved;
-    centred.rowwise() -= m.transpose();
-    const double length =
-        std::sqrt((centred.rowwise().squaredNorm().transpose() * weights)(0) / total);
+    Points centred;
+    const double length = CentredAbout(moved, m, weights, total, &centred);
     if (!(length > 0.0)) return false;
     // Moved directions of the axes, each times its stretch: d x / d sigma_k per unit of
     // (A^T (a - mu_a))_k.

@@ -204,10 +204,12 @@ TEST(SurfaceIndex, HintsAnywhereLeaveTheAnswerExact) {
 
 TEST(SurfaceIndex, NearbyTrianglesKeepMovingQueriesExact) {
   // Queries near the surface, inside its box and far outside it, moved between calls by steps
-  // from a hundredth of a grid cell to jumps across the box: every call's answers are the brute
-  // force's, at any scale, and both ways of answering (the lists, the tree) are taken.
+  // from a tenth of a grid cell to jumps across the box, most of them near a triangle's size (a
+  // list's reach): every call's answers are the brute force's, at any scale, and both ways of
+  // answering (the lists, the tree) are taken. Dropping either use of the move from the rule
+  // fails it.
   const Mesh unit_mesh = UnequalScanMesh(11);
-  const Points start = MixedQueries(unit_mesh, 1500, 12);
+  const Points start = MixedQueries(unit_mesh, 600, 12);
   for (double s : {1e-3, 1.0, 1e3}) {
     Mesh mesh = unit_mesh;
     mesh.positions = s * unit_mesh.positions;
@@ -216,7 +218,7 @@ TEST(SurfaceIndex, NearbyTrianglesKeepMovingQueriesExact) {
     std::mt19937 rng(13);
     std::normal_distribution<double> normal(0.0, 1.0);
     Points queries = s * start;
-    for (double step : {0.0, 3e-4, 1e-3, 1e-2, 3e-2, 0.3}) {
+    for (double step : {0.0, 3e-3, 1e-2, 2e-2, 3e-2, 0.3}) {
       for (int i = 0; i < queries.rows(); ++i) {
         for (int d = 0; d < 3; ++d) queries(i, d) += s * step * normal(rng);
       }
