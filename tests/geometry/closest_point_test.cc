@@ -231,14 +231,17 @@ TEST(SurfaceIndex, NearbyTrianglesKeepMovingQueriesExact) {
   }
 }
 
-TEST(SurfaceIndex, NearbyTrianglesStartOverForAnotherQueryCount) {
-  const Mesh mesh = UnequalScanMesh(5);
-  const SurfaceIndex index(mesh);
+TEST(SurfaceIndex, NearbyTrianglesStartOverForAnotherQueryCountOrIndex) {
+  const Mesh mesh = UnequalScanMesh(5), other_mesh = UnequalScanMesh(6);
+  const SurfaceIndex index(mesh), other_index(other_mesh);
   NearbyTriangles nearby;
   const Points many = MixedQueries(mesh, 800, 6), few = MixedQueries(mesh, 300, 7);
   ExpectMatchesBruteForce(mesh, many, index.ClosestAll(many, &nearby));
   ExpectMatchesBruteForce(mesh, few, index.ClosestAll(few, &nearby));
   EXPECT_EQ(nearby.num_listed_answers() + nearby.num_searches(), few.rows());
+  // The same queries on another surface: the lists name the first one's triangles.
+  ExpectMatchesBruteForce(other_mesh, few, other_index.ClosestAll(few, &nearby));
+  EXPECT_EQ(nearby.num_searches(), few.rows());
 }
 
 TEST(SurfaceIndex, ClosestAllEqualsClosest) {

@@ -258,8 +258,10 @@ std::vector<int> SpatialOrder(const Points& queries) {
   return order;
 }
 
-// A query whose list fell short of its closest triangle lists again once it has moved this many
-// median triangle radii.
+// How far, in median triangle radii, a new list reaches beyond the best distance known at the
+// query (its margin for later moves), and how far a query whose list fell short of its closest
+// triangle moves before it lists again. Speed case, fit pairs per iteration without factorising
+// ahead: 6.3, 6.4, 6.7, 6.8 ms at 1, 2, 3, 5 (longer reaches cost more to list than they save).
 constexpr double kNearbyReach = 1.0;
 
 // Below this many queries per thread, starting a thread costs more than it saves.
@@ -299,9 +301,7 @@ struct SurfaceIndex::Impl {
   // boundary_edges(f, k): the edge of f opposite corner k has no other triangle.
   Eigen::Matrix<bool, Eigen::Dynamic, 3, Eigen::RowMajor> boundary_edges;
   std::vector<Level> levels;  // Ascending radius.
-  // How far a query whose list fell short moves before it lists again: kNearbyReach median
-  // triangle radii.
-  double nearby_reach = 0.0;
+  double nearby_reach = 0.0;  // kNearbyReach median triangle radii.
   PackedPoints vertices;  // In vertex_tree's order.
   std::unique_ptr<KdTree> vertex_tree;
   std::vector<std::uint32_t> vertex_from_tree_order;  // Mesh vertex of every tree point.
@@ -457,7 +457,6 @@ BestTriangle SurfaceIndex::Impl::SearchNearby(const Eigen::Vector3d& query,
   }
   if (state->count == 0 && state->triangle >= 0 && moved < nearby_reach) {
     const BestTriangle best = Search(query, state->triangle);
-    state->distance = std::sqrt(best.squared);
     state->triangle = best.triangle;
     return best;
   }
@@ -494,12 +493,12 @@ BestTriangle SurfaceIndex::Impl::SearchNearby(const Eigen::Vector3d& query,
   BestTriangle best;
   TestListed(query, 0.0, listed, count, &best);
   if (std::sqrt(best.squared) < reach * (1.0 - kBoundSlack)) {
-    *state = {query, reach, std::sqrt(best.squared), best.triangle, count};
+    *state = {query, reach, best.triangle, count};
     return best;
   }
   // The list stops short of the closest triangle: the tree's exact search.
   best = Search(query, known.triangle);
-  *state = {query, 0.0, std::sqrt(best.squared), best.triangle, 0};
+  *state = {query, 0.0, best.triangle, 0};
   return best;
 }
 
@@ -575,8 +574,9 @@ std::vector<SurfacePoint> SurfaceIndex::ClosestAll(const Points& queries) const 
 std::vector<SurfacePoint> SurfaceIndex::ClosestAll(const Points& queries,
                                                    NearbyTriangles* nearby) const {
   const int count = static_cast<int>(queries.rows());
-  if (static_cast<int>(nearby->queries_.size()) != count) {
+  if (nearby->index_ != this || static_cast<int>(nearby->queries_.size()) != count) {
     *nearby = NearbyTriangles();
+    nearby->index_ = this;
     nearby->queries_.resize(count);
     nearby->listed_.resize(static_cast<size_t>(count) * NearbyTriangles::kCapacity);
     // The queries move little between calls: their first order stays a good one.

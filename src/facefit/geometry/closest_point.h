@@ -56,6 +56,8 @@ struct SurfacePoint {
 // from q', and the best listed triangle, when closer than that, is the exact answer. Otherwise
 // the query searches the tree again and relists. The lists are tested in the order of their lower
 // bounds, which move by at most |delta| too, so a test stops after the first few triangles.
+class SurfaceIndex;
+
 class NearbyTriangles {
  public:
   // Most triangles listed per query: their lower bounds grow with the list, so a longer list
@@ -71,7 +73,6 @@ class NearbyTriangles {
   struct Query {
     Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // Where the list was made.
     double reach = 0.0;     // Every unlisted triangle is farther than this from `origin`.
-    double distance = 0.0;  // The last answer's distance.
     int triangle = -1;      // The last answer's triangle, the next search's hint (-1: none).
     int count = 0;          // Listed triangles.
   };
@@ -84,6 +85,7 @@ class NearbyTriangles {
   std::vector<Query> queries_;
   std::vector<Listed> listed_;  // kCapacity per query, ascending lower bound.
   std::vector<int> order_;      // Spatial order of the queries, from the first call.
+  const SurfaceIndex* index_ = nullptr;  // The index the lists point into.
   long num_listed_answers_ = 0;
   long num_searches_ = 0;
 };
@@ -108,7 +110,7 @@ class SurfaceIndex {
   // The same for queries that move a little from one call to the next (a fit's template
   // vertices between iterations): `nearby` keeps what the last call learnt about each query (see
   // NearbyTriangles) and answers most of them without a tree search; the answers are as exact as
-  // Closest()'s. `nearby` starts empty, belongs to this index, and starts over when #Q changes.
+  // Closest()'s. `nearby` starts empty, and starts over when #Q or the index changes.
   std::vector<SurfacePoint> ClosestAll(const Points& queries, NearbyTriangles* nearby) const;
 
   // Nearest vertex only (no surface projection), over all vertices (referenced or not); sets
