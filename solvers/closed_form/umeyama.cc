@@ -48,7 +48,6 @@ void CheckGaussNewtonOptions(const std::string& where, int max_steps, double ste
   }
 }
 
-// The rotation by the angle-axis vector `omega`.
 // *centred = `points` about `pivot`; returns their RMS distance from it under `weights` (summing to
 // `total`), the length that makes a Gauss-Newton step's unknowns and residuals unit-free.
 double CentredAbout(const Points& points, const Eigen::Vector3d& pivot,
@@ -57,6 +56,7 @@ double CentredAbout(const Points& points, const Eigen::Vector3d& pivot,
   return std::sqrt((centred->rowwise().squaredNorm().transpose() * weights)(0) / total);
 }
 
+// The rotation by the angle-axis vector `omega`.
 Eigen::Matrix3d RotationOf(const Eigen::Vector3d& omega) {
   const double angle = omega.norm();
   return angle > 0.0 ? Eigen::AngleAxisd(angle, omega / angle).toRotationMatrix()

@@ -94,17 +94,19 @@ using BoundedSlot = std::pair<double, std::uint32_t>;
 // lowest lower bounds, over the levels it is given one after the other: a max-heap in `kept`.
 // Once it is full, a triangle can only enter below the heap's top, so nanoflann need report only
 // centres within that (or `radius`) plus the level's largest radius; every triangle it does not
-// report, or that leaves the heap, has a lower bound of at least Reach().
+// report, or that leaves the heap, has a lower bound of at least Reach(). `levels` are the
+// index's, which the slots name.
 class NearestTriangleCollector {
  public:
-  NearestTriangleCollector(double radius, std::vector<BoundedSlot>* kept)
-      : radius_(radius), kept_(kept) {
+  NearestTriangleCollector(const Eigen::Vector3d& query, const std::vector<Level>& levels,
+                           double radius, std::vector<BoundedSlot>* kept)
+      : query_(query), levels_(levels), radius_(radius), kept_(kept) {
     kept_->clear();
   }
 
-  void SetLevel(const Level* level, int level_index) {
+  void SetLevel(const Level* level) {
     level_ = level;
-    level_index_ = level_index;
+    level_index_ = static_cast<int>(level - levels_.data());
     UpdateWorst();
   }
 
@@ -124,9 +126,9 @@ class NearestTriangleCollector {
   bool full() const { return true; }
 
   // Whether any triangle of `level` can enter the heap.
-  bool LevelCanEnter(const Level& level, const Eigen::Vector3d& query) const {
+  bool LevelCanImprove(const Level& level) const {
     const double reach = (Reach() + level.max_radius) * (1.0 + kBoundSlack);
-    return level.centre_box.squaredExteriorDistance(query) <= reach * reach;
+    return level.centre_box.squaredExteriorDistance(query_) <= reach * reach;
   }
   bool Full() const { return kept_->size() == kHeld; }
   // No triangle left out of the heap has a lower lower bound (the heap's top, once full).
@@ -140,6 +142,8 @@ class NearestTriangleCollector {
     worst_ = reach * reach;
   }
 
+  const Eigen::Vector3d query_;
+  const std::vector<Level>& levels_;
   const double radius_;
   std::vector<BoundedSlot>* kept_;
   const Level* level_ = nullptr;
@@ -222,6 +226,19 @@ class ClosestTriangleSearch {
   Eigen::Vector3d best_point_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d best_barycentric_ = Eigen::Vector3d::Zero();
 };
+
+// Runs `results` (a ClosestTriangleSearch or a NearestTriangleCollector for `query`) over every
+// level it can still gain from, smallest triangles first.
+template <typename ResultSet>
+void SearchLevels(const std::vector<Level>& levels, const Eigen::Vector3d& query,
+                  ResultSet* results) {
+  const nanoflann::SearchParams params(0, 0.0f, false);
+  for (const Level& level : levels) {
+    if (!results->LevelCanImprove(level)) continue;
+    results->SetLevel(&level);
+    level.tree->findNeighbors(*results, query.data(), params);
+  }
+}
 
 // Spreads a 10-bit integer so that its bits land on every third bit.
 std::uint32_t SpreadBits(std::uint32_t x) {
@@ -404,12 +421,7 @@ BestTriangle SurfaceIndex::Impl::Search(const Eigen::Vector3d& query, int hint) 
     };
     search.Seed(hint, corner(0), corner(1), corner(2));
   }
-  const nanoflann::SearchParams params(0, 0.0f, false);
-  for (const Level& level : levels) {
-    if (!search.LevelCanImprove(level)) continue;
-    search.SetLevel(&level);
-    level.tree->findNeighbors(search, query.data(), params);
-  }
+  SearchLevels(levels, query, &search);
   return search.Best();
 }
 
@@ -469,13 +481,8 @@ BestTriangle SurfaceIndex::Impl::SearchNearby(const Eigen::Vector3d& query,
   } else {
     known = Search(query, -1);
   }
-  NearestTriangleCollector collector(std::sqrt(known.squared) + nearby_reach, found);
-  const nanoflann::SearchParams params(0, 0.0f, false);
-  for (size_t l = 0; l < levels.size(); ++l) {
-    if (!collector.LevelCanEnter(levels[l], query)) continue;
-    collector.SetLevel(&levels[l], static_cast<int>(l));
-    levels[l].tree->findNeighbors(collector, query.data(), params);
-  }
+  NearestTriangleCollector collector(query, levels, std::sqrt(known.squared) + nearby_reach, found);
+  SearchLevels(levels, query, &collector);
   // A full heap's top is left out of the list too.
   const double reach = collector.Reach();
   if (collector.Full()) {

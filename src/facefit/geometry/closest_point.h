@@ -48,6 +48,8 @@ struct SurfacePoint {
   bool on_boundary = false;
 };
 
+class SurfaceIndex;
+
 // What SurfaceIndex::ClosestAll(queries, nearby) keeps per query between calls. A call that
 // searches the tree for a query at q also lists the triangles nearest q, up to kCapacity of them
 // by their bounding-sphere lower bound |q - c_t| - r_t, with `reach`: a bound below every
@@ -56,8 +58,6 @@ struct SurfacePoint {
 // from q', and the best listed triangle, when closer than that, is the exact answer. Otherwise
 // the query searches the tree again and relists. The lists are tested in the order of their lower
 // bounds, which move by at most |delta| too, so a test stops after the first few triangles.
-class SurfaceIndex;
-
 class NearbyTriangles {
  public:
   // Most triangles listed per query: their lower bounds grow with the list, so a longer list
