@@ -3,12 +3,14 @@
 
 #include <gflags/gflags.h>
 #include <glog/logging.h>
+#include <malloc.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <malloc.h>
 #include <map>
 #include <set>
 
@@ -159,6 +161,23 @@ std::vector<std::string> ParseFlags(const Command& command, const std::vector<st
   return positional;
 }
 
+// A fit touches ~180 MB of fresh memory, and on 4 KB pages that is ~42k page faults: 0.3 s of
+// kernel time in a 1.3 s `facefit fit` of a 100k-point scan (the benchmarks, warmed up, do not
+// see it). glibc's malloc asks for transparent huge pages when its tunable glibc.malloc.hugetlb
+// is 1 (11k faults, ~0.15 s less wall time), but reads tunables only when a process starts, so
+// when the kernel grants huge pages on request ("madvise" mode) the program starts itself again
+// with it. A user's own GLIBC_TUNABLES (e.g. glibc.malloc.hugetlb=0) is left alone.
+void RestartWithHugePages(char** argv) {
+  if (std::getenv("GLIBC_TUNABLES") != nullptr) return;
+  std::ifstream mode("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string modes;
+  std::getline(mode, modes);
+  if (modes.find("[madvise]") == std::string::npos) return;  // "always" has them; "never" not.
+  setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1", /*overwrite=*/1);
+  execv("/proc/self/exe", argv);
+  unsetenv("GLIBC_TUNABLES");  // No /proc: carry on with small pages.
+}
+
 }  // namespace
 
 bool RegisterCommand(Command command) {
@@ -172,6 +191,7 @@ const std::vector<Command>& Commands() { return Registry(); }
 
 int main(int argc, char** argv) {
   using namespace facefit::app;
+  RestartWithHugePages(argv);
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;
   // A fit allocates and frees megabyte buffers every iteration (factorisations, pair arrays).
@@ -209,6 +229,8 @@ int main(int argc, char** argv) {
       PrintCommandHelp(*command);
       return 0;
     }
+    const char* tunables = std::getenv("GLIBC_TUNABLES");
+    VLOG(1) << "GLIBC_TUNABLES=" << (tunables != nullptr ? tunables : "(unset)");
     return command->run(positional);
   } catch (const facefit::InputError& error) {
     std::cerr << "facefit " << name << ": error: " << error.what() << "\n";

@@ -42,7 +42,7 @@ DEFINE_double(fit_factor_reuse_ratio, 8.0,
               "refactorising (>= 1; the default 8 factorises twice in the default schedule; 1 "
               "refactorises at every stage and solves exactly, as the paper and the Ceres twin "
               "do).");
-DEFINE_int32(fit_factor_reuse_cg_steps, 2,
+DEFINE_int32(fit_factor_reuse_cg_steps, 1,
              "Conjugate-gradient steps per fit iteration on a kept factor (>= 1); see "
              "--fit_factor_reuse_ratio.");
 DEFINE_bool(fit_factorize_ahead, true,

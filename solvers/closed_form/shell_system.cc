@@ -6,6 +6,7 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <thread>
 #include <utility>
@@ -42,6 +43,50 @@ Eigen::VectorXd ValuesOnPattern(const SparseMatrix& pattern, const SparseMatrix&
   return values;
 }
 
+// K p for a symmetric K in full storage. Column c of K is its row c, so each product row
+// gathers one stored column's terms (twice as fast as the column-wise scatter of K * p), for up
+// to three of p's columns in one pass over K: the pass is what costs (on the ICT template K has
+// 0.6M non-zeros; 0.9 ms for K' * p by Eigen, column by column, 0.44 ms in one pass), and with
+// `two_threads` the rows are split over the cores. Each entry sums in K's stored order, as
+// Eigen's product does.
+Eigen::MatrixXd MultiplySymmetric(const SparseMatrix& K, const Eigen::MatrixXd& p,
+                                  bool two_threads) {
+  CHECK(K.isCompressed());
+  const int n = static_cast<int>(K.outerSize());
+  const int columns = static_cast<int>(p.cols());
+  const int* outer = K.outerIndexPtr();
+  const int* inner = K.innerIndexPtr();
+  const double* values = K.valuePtr();
+  Eigen::MatrixXd product(n, columns);
+  const auto multiply_rows = [&](int begin, int end) {
+    for (int first = 0; first < columns; first += 3) {
+      const int width = std::min(3, columns - first);
+      // A narrower last group reads one column more than once and keeps the first sum.
+      const double* p0 = p.col(first).data();
+      const double* p1 = p.col(first + std::min(1, width - 1)).data();
+      const double* p2 = p.col(first + width - 1).data();
+      for (int c = begin; c < end; ++c) {
+        double sum0 = 0.0, sum1 = 0.0, sum2 = 0.0;
+        for (int k = outer[c]; k < outer[c + 1]; ++k) {
+          const int row = inner[k];
+          sum0 += values[k] * p0[row];
+          sum1 += values[k] * p1[row];
+          sum2 += values[k] * p2[row];
+        }
+        product(c, first) = sum0;
+        if (width > 1) product(c, first + 1) = sum1;
+        if (width > 2) product(c, first + 2) = sum2;
+      }
+    }
+  };
+  if (two_threads) {
+    ParallelChunks(n, /*min_items_per_thread=*/2048, multiply_rows);
+  } else {
+    multiply_rows(0, n);
+  }
+  return product;
+}
+
 // CHOLMOD through its C API (Eigen's wrapper hides the factor, and the factor is what a low-rank
 // update needs). The symbolic analysis (fill-reducing ordering, supernodes) is done once; every
 // refactorisation copies it and runs the supernodal numeric factorisation, then converts the
@@ -53,10 +98,13 @@ class CholmodFactor {
     cholmod_start(&common_);
     common_.print = 0;  // We report a failed factorisation ourselves.
     common_.supernodal = CHOLMOD_SUPERNODAL;
+    cholmod_start(&helper_common_);
+    helper_common_.print = 0;
   }
   ~CholmodFactor() {
     if (factor_ != nullptr) cholmod_free_factor(&factor_, &common_);
     if (symbolic_ != nullptr) cholmod_free_factor(&symbolic_, &common_);
+    cholmod_finish(&helper_common_);
     cholmod_finish(&common_);
   }
   CholmodFactor(const CholmodFactor&) = delete;
@@ -131,19 +179,47 @@ class CholmodFactor {
     return true;
   }
 
-  Eigen::MatrixXd Solve(const Eigen::MatrixXd& rhs) {
-    Eigen::MatrixXd b = rhs;
-    cholmod_dense b_view = Eigen::viewAsCholmod(b);
-    cholmod_dense* x = cholmod_solve(CHOLMOD_A, factor_, &b_view, &common_);
-    CHECK(x != nullptr) << "cholmod_solve failed, status " << common_.status;
-    Eigen::MatrixXd solution =
-        Eigen::Map<Eigen::MatrixXd>(static_cast<double*>(x->x), rhs.rows(), rhs.cols());
-    cholmod_free_dense(&x, &common_);
+  // With two or more columns and `two_threads`, a second thread solves the last half of the
+  // columns (rounded down): a solve reads the whole factor whatever its column count (on the ICT
+  // template 1, 2 and 3 columns take 1.9, 2.6 and 3.1 ms), so three columns split 2 + 1 take
+  // 2.5 ms. Each column's arithmetic is the same either way.
+  Eigen::MatrixXd Solve(const Eigen::MatrixXd& rhs, bool two_threads) {
+    Eigen::MatrixXd solution(rhs.rows(), rhs.cols());
+    const int columns = static_cast<int>(rhs.cols());
+    const int first = columns >= 2 && two_threads ? (columns + 1) / 2 : columns;
+    std::thread helper;
+    if (first < columns) {
+      helper = std::thread(
+          [&] { SolveColumns(rhs, first, columns - first, &helper_common_, &solution); });
+    }
+    SolveColumns(rhs, 0, first, &common_, &solution);
+    if (helper.joinable()) helper.join();
     return solution;
   }
 
  private:
+  // Columns [begin, begin + count) of rhs into the same columns of *solution, with `common`'s
+  // workspace (one per thread).
+  void SolveColumns(const Eigen::MatrixXd& rhs, int begin, int count, cholmod_common* common,
+                    Eigen::MatrixXd* solution) const {
+    for (int first = begin; first < begin + count; first += kMaxColumnsPerSolve) {
+      const int width = std::min(kMaxColumnsPerSolve, begin + count - first);
+      Eigen::MatrixXd b = rhs.middleCols(first, width);
+      cholmod_dense b_view = Eigen::viewAsCholmod(b);
+      cholmod_dense* x = cholmod_solve(CHOLMOD_A, factor_, &b_view, common);
+      CHECK(x != nullptr) << "cholmod_solve failed, status " << common->status;
+      solution->middleCols(first, width) =
+          Eigen::Map<Eigen::MatrixXd>(static_cast<double*>(x->x), rhs.rows(), width);
+      cholmod_free_dense(&x, common);
+    }
+  }
+  // CHOLMOD's simplicial solve gives a column the same bits alone or beside one or two others,
+  // not beside three (its four-column kernel differs by ~1e-15 on the ICT template). So that the
+  // bits do not depend on how the columns are split over threads, no call takes more than three.
+  static constexpr int kMaxColumnsPerSolve = 3;
+
   cholmod_common common_;
+  cholmod_common helper_common_;  // The second thread's solve workspace.
   cholmod_factor* symbolic_ = nullptr;
   cholmod_factor* factor_ = nullptr;
   std::vector<int> row_of_;  // Position of original row i in the factor's permuted order.
@@ -159,6 +235,7 @@ struct FactorAhead {
   bool definite = false;
   double seconds = 0.0;
   std::thread thread;
+  std::atomic<bool> done{false};  // The factorisation has ended (its thread no longer computes).
 
   // Whether this factorisation is of these coefficients.
   bool Of(double stretch, double bend, double fit) const {
@@ -319,6 +396,12 @@ struct ShellSystem::Impl {
 
   std::unique_ptr<CholmodFactor> cholmod = std::make_unique<CholmodFactor>();
   std::unique_ptr<FactorAhead> ahead;
+  // Whether a solve may take a second thread: there are cores for it, and no factorisation ahead
+  // is running on the other one (sharing it slows that factorisation, which the next stage then
+  // waits for, by as much as the solve gains).
+  bool SolvesOnTwoThreads() const {
+    return MaxThreads() > 1 && (ahead == nullptr || ahead->done.load());
+  }
   Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower> ldlt;
   Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper> cg;
   mutable int last_cg_iterations = 0;
@@ -502,6 +585,7 @@ void ShellSystem::FactorizeAhead(double ks, double kb, double kc, const Eigen::V
     const Stopwatch stopwatch;
     target->definite = target->factor->Factorize(target->matrix);
     target->seconds = stopwatch.Seconds();
+    target->done = true;
   };
   if (MaxThreads() > 1) {
     job->thread = std::thread(factorize);
@@ -633,7 +717,7 @@ Eigen::MatrixXd ShellSystem::Solve(const Eigen::MatrixXd& targets,
   }
   switch (options_.linear_solver) {
     case ShellLinearSolver::kCholmodSupernodal: {
-      Eigen::MatrixXd solution = impl_->cholmod->Solve(rhs);
+      Eigen::MatrixXd solution = impl_->cholmod->Solve(rhs, impl_->SolvesOnTwoThreads());
       impl_->solve_seconds += stopwatch.Seconds();
       return solution;
     }
@@ -666,18 +750,17 @@ Eigen::MatrixXd ShellSystem::PreconditionedSteps(const Eigen::MatrixXd& rhs,
                                                  const Eigen::MatrixXd& guess) const {
   // Preconditioned conjugate gradients, one independent run per column, all columns sharing
   // each multiply by K and each solve with the kept factor F.
-  // K is stored whole and symmetric, so K' * p = K p: the transposed product gathers each row's
-  // terms (CSR-like), twice as fast as the column-wise scatter of K * p on the ICT template.
-  const auto K = impl_->matrix.transpose();
+  const SparseMatrix& K = impl_->matrix;
   const int columns = static_cast<int>(rhs.cols());
   Eigen::MatrixXd x = guess;
-  Eigen::MatrixXd r = rhs - K * x;
-  Eigen::MatrixXd z = impl_->cholmod->Solve(r);
+  const bool two_threads = impl_->SolvesOnTwoThreads();
+  Eigen::MatrixXd r = rhs - MultiplySymmetric(K, x, two_threads);
+  Eigen::MatrixXd z = impl_->cholmod->Solve(r, two_threads);
   Eigen::MatrixXd p = z;
   Eigen::VectorXd rz(columns);
   for (int c = 0; c < columns; ++c) rz[c] = r.col(c).dot(z.col(c));
   for (int step = 0; step < impl_->preconditioned_steps; ++step) {
-    const Eigen::MatrixXd Kp = K * p;
+    const Eigen::MatrixXd Kp = MultiplySymmetric(K, p, two_threads);
     for (int c = 0; c < columns; ++c) {
       const double curvature = p.col(c).dot(Kp.col(c));
       if (!(curvature > 0.0)) continue;  // This column is solved (p = 0).
@@ -686,7 +769,7 @@ Eigen::MatrixXd ShellSystem::PreconditionedSteps(const Eigen::MatrixXd& rhs,
       r.col(c) -= alpha * Kp.col(c);
     }
     if (step + 1 == impl_->preconditioned_steps) break;
-    z = impl_->cholmod->Solve(r);
+    z = impl_->cholmod->Solve(r, two_threads);
     for (int c = 0; c < columns; ++c) {
       const double rz_next = r.col(c).dot(z.col(c));
       p.col(c) = z.col(c) + (rz[c] > 0.0 ? rz_next / rz[c] : 0.0) * p.col(c);

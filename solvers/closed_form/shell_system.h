@@ -31,8 +31,9 @@
 // the inexact map has the same fixed points; each step lowers E (CG minimises the quadratic
 // energy over a growing Krylov space), so the fit's energy test still holds. F^-1 K's spectrum
 // stays in [1/r^2, r^2] for a coefficient ratio r (K's shell part scales with ks^2, kb^2, ks kb),
-// so two steps per iteration go far. On the ICT template a factorisation costs ~150 ms and a CG
-// step ~7 ms (a multiply by K and two triangular solves, three columns).
+// so a step per iteration goes far. On the ICT template a factorisation costs ~150 ms, a solve
+// with it (forward and back substitution, three columns) 3.3 ms on one core and 2.5 on two, and
+// Solve() on a kept factor with one CG step (two multiplies by K, one solve) 4.8 and 3.8 ms.
 //
 // FactorizeAhead() makes the factor of coefficients a later call will ask for while the current
 // one keeps serving solves, on the other core: the shell fit factorises a stage during the stage
@@ -159,9 +160,10 @@ struct FactorReuse {
   // measured choice for the default schedule (ks 50 -> 1 and kb 20 -> 1 in five stages, 2.66x
   // and 2.11x per stage), which then factorises at stages 0 and 3 only.
   double max_ratio = 1.0;
-  // Conjugate-gradient steps per Solve() on a kept factor, >= 1. Default 2 (3 was no more
-  // accurate on bench-fit's sets, and costs a step more per iteration).
-  int cg_steps = 2;
+  // Conjugate-gradient steps per Solve() on a kept factor, >= 1. Default 1: in the shell fit, one
+  // step per iteration fitted bench-fit's sets from facefit's own pose as well as two or three
+  // (README, "Kept factors"), and each step costs a multiply by K and a solve with the factor.
+  int cg_steps = 1;
 
   // Throws InputError naming the field when a value is out of range.
   void Check() const;

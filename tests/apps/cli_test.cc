@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <string>
 
 #include "support/test_data.h"
 
@@ -41,6 +42,28 @@ TEST(Cli, UnknownFlagIsExit2WithName) {
   EXPECT_EQ(RunCommand(FacefitBinary() + " info --no_such_flag=3 x.obj", &out), 2);
   EXPECT_NE(out.find("--no_such_flag"), std::string::npos) << out;
   EXPECT_EQ(out.find("Aborted"), std::string::npos) << out;
+}
+
+TEST(Cli, RunsWithHugePagesWhenTheKernelGrantsThemOnRequest) {
+  std::ifstream mode("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string modes;
+  std::getline(mode, modes);
+  if (modes.find("[madvise]") == std::string::npos) {
+    GTEST_SKIP() << "transparent huge pages not in madvise mode here: '" << modes << "'";
+  }
+  std::string out;
+  // The restart keeps the arguments and the exit-code contract.
+  EXPECT_EQ(
+      RunCommand("env -u GLIBC_TUNABLES " + FacefitBinary() + " info --v=1 /nonexistent.obj", &out),
+      2);
+  EXPECT_NE(out.find("GLIBC_TUNABLES=glibc.malloc.hugetlb=1"), std::string::npos) << out;
+  EXPECT_NE(out.find("/nonexistent.obj"), std::string::npos) << out;
+  // A user's own tunables are left alone.
+  EXPECT_EQ(RunCommand("env GLIBC_TUNABLES=glibc.malloc.hugetlb=0 " + FacefitBinary() +
+                           " info --v=1 /nonexistent.obj",
+                       &out),
+            2);
+  EXPECT_NE(out.find("GLIBC_TUNABLES=glibc.malloc.hugetlb=0"), std::string::npos) << out;
 }
 
 TEST(Cli, FlagOfAnotherCommandIsRefused) {

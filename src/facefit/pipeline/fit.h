@@ -72,11 +72,12 @@ struct ShellFitOptions {
   FitSolver solver = FitSolver::kClosedForm;
   // Closed form without a loss: a stage keeps the last stage's factor as a preconditioner while
   // the coefficients stay within max_ratio of it, with cg_steps CG steps per iteration instead of
-  // an exact solve (shell_system.h). Default max_ratio 8, cg_steps 2: the default schedule's five
+  // an exact solve (shell_system.h). Default max_ratio 8, cg_steps 1: the default schedule's five
   // stages factorise twice (at 5 x 5: a quarter less time, ~1 % more error; the three iterations
-  // a stage this buys lower every error; README, "Kept factors"). max_ratio 1 solves every
+  // a stage this buys lower every error), and one step a kept iteration fits as well as two from
+  // facefit's own pose at ~0.1 s less a fit (README, "Kept factors"). max_ratio 1 solves every
   // iteration exactly, as the paper and the Ceres twin do.
-  FactorReuse factor_reuse = {/*max_ratio=*/8.0, /*cg_steps=*/2};
+  FactorReuse factor_reuse = {/*max_ratio=*/8.0, /*cg_steps=*/1};
   // Closed form (CHOLMOD) without a loss: a stage that factorises is factorised during the stage
   // before it (ShellSystem::FactorizeAhead), on another thread when there are two or more
   // (MaxThreads()), so that its factorisation costs no wait. Default true.

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include "facefit/util/errors.h"
 #include "facefit/util/parallel.h"
@@ -286,6 +287,40 @@ TEST(ShellSystem, AFactorAheadOnOneThreadIsTheSameAsOnAnother) {
   }
   SetMaxThreads(0);
   EXPECT_EQ(solutions[0], solutions[1]);  // Bit for bit.
+}
+
+TEST(ShellSystem, SolvesOnTwoThreadsAreTheSameAsOnOneAndColumnByColumn) {
+  // The solves split their columns over two threads, and a kept factor's multiplies by K split
+  // its rows (from 2 x 2048 rows: a 70 x 70 grid), three columns to a pass over K. None of it
+  // may change a bit: every column's arithmetic stays its own.
+  if (std::thread::hardware_concurrency() < 2) GTEST_SKIP() << "needs two cores";
+  const Mesh mesh = BumpyGrid(70, 6.0);
+  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
+  const int n = mesh.num_vertices();
+  const Eigen::VectorXd w = SomeWeights(n, 0.7, 23);
+  Eigen::MatrixXd t(n, 5);
+  t << SmoothTargets(mesh.positions, 0.4), SmoothTargets(mesh.positions, -0.3).leftCols(2);
+  const Eigen::MatrixXd start = 0.5 * t;
+  FactorReuse reuse;
+  reuse.max_ratio = 8.0;
+  Eigen::MatrixXd exact[2], kept[2];
+  for (const int threads : {1, 2}) {
+    SetMaxThreads(threads);
+    ShellSystem system(ops, {});
+    system.Factorize(16.0, 6.0, 2.0, w);
+    exact[threads - 1] = system.Solve(t);
+    ASSERT_TRUE(system.Precondition(6.0, 3.0, 2.0, w, reuse));
+    kept[threads - 1] = system.Solve(t, &start);
+    if (threads == 2) {
+      for (int c = 0; c < t.cols(); ++c) {
+        const Eigen::MatrixXd column_start = start.col(c);
+        EXPECT_EQ(system.Solve(t.col(c), &column_start), kept[1].col(c)) << "column " << c;
+      }
+    }
+  }
+  SetMaxThreads(0);
+  EXPECT_EQ(exact[0], exact[1]);
+  EXPECT_EQ(kept[0], kept[1]);
 }
 
 TEST_P(ShellSystemTest, FactorizingUnchangedInputsAgainDoesNothing) {
