@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "facefit/util/errors.h"
+#include "facefit/util/parallel.h"
 #include "solvers/ceres/bend_cost.h"
 #include "solvers/ceres/fit_cost.h"
 #include "solvers/ceres/shell_pde_cost.h"
@@ -209,6 +210,7 @@ ceres::Solver::Summary ShellProblem::Solve(const CeresShellOptions& options) {
     ThrowExpected("Ceres solver options", "a valid combination", error);
   }
   ceres::Solver::Summary summary;
+  OneThreadOpenMpTeams();  // Sparse Cholesky is CHOLMOD's.
   ceres::Solve(solver_options, problem_.get(), &summary);
   return summary;
 }

@@ -4,6 +4,7 @@
 #include <glog/logging.h>
 
 #include "facefit/geometry/deformation_gradient.h"
+#include "facefit/util/parallel.h"
 #include "solvers/ceres/deformation_gradient_cost.h"
 
 namespace facefit {
@@ -41,6 +42,7 @@ ceres::Solver::Summary SolveTransferCeres(const CeresTransferInput& input, Point
   options.parameter_tolerance = 1e-14;
   options.num_threads = 2;
   ceres::Solver::Summary summary;
+  OneThreadOpenMpTeams();  // Sparse Cholesky is CHOLMOD's.
   ceres::Solve(options, &problem, &summary);
   return summary;
 }

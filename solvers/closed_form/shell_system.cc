@@ -123,6 +123,7 @@ class CholmodFactor {
 
   // `matrix`: full symmetric storage; CHOLMOD reads its lower triangle.
   void Analyze(const SparseMatrix& matrix) {
+    OneThreadOpenMpTeams();
     cholmod_sparse a = Eigen::viewAsCholmod(matrix.selfadjointView<Eigen::Lower>());
     symbolic_ = cholmod_analyze(&a, &common_);
     CHECK(symbolic_ != nullptr) << "cholmod_analyze failed, status " << common_.status;
@@ -139,6 +140,7 @@ class CholmodFactor {
   bool Factorize(const SparseMatrix& matrix) {
     if (factor_ != nullptr) cholmod_free_factor(&factor_, &common_);
     factor_ = cholmod_copy_factor(symbolic_, &common_);
+    OneThreadOpenMpTeams();
     cholmod_sparse a = Eigen::viewAsCholmod(matrix.selfadjointView<Eigen::Lower>());
     cholmod_factorize(&a, factor_, &common_);
     if (common_.status != CHOLMOD_OK || factor_->minor < factor_->n) return false;

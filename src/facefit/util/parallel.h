@@ -50,4 +50,16 @@ void ParallelChunks(int count, int min_items_per_thread, const Work& work) {
   for (std::thread& thread : pool) thread.join();
 }
 
+// SuiteSparse 5's CHOLMOD runs the copy and assembly loops of a supernodal factorisation in
+// OpenMP teams of a fixed four threads (its compile-time CHOLMOD_OMP_NUM_THREADS, a num_threads
+// clause that OMP_NUM_THREADS does not override), whatever the cores and MaxThreads(). The loops
+// are short and memory-bound: beside facefit's own threads (a factorisation ahead on the other
+// core, two-thread solves, a batch's other jobs) the teams cost more in wake-ups than they save.
+// On two cores a closed-form fit of the ICT template made 20k context switches and took 0.1-0.2 s
+// longer, the Ceres twin 1.1M and 7 s longer. After this call, OpenMP teams asked for by the
+// calling thread have one thread (dynamic teams, one thread wanted). It is the calling thread's
+// setting, so each thread that factorises calls it. The loops write disjoint entries, so a
+// factor's bits do not depend on its team's size.
+void OneThreadOpenMpTeams();
+
 }  // namespace facefit

@@ -4,6 +4,8 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <filesystem>
+#include <iterator>
 #include <random>
 #include <thread>
 
@@ -321,6 +323,24 @@ TEST(ShellSystem, SolvesOnTwoThreadsAreTheSameAsOnOneAndColumnByColumn) {
   SetMaxThreads(0);
   EXPECT_EQ(exact[0], exact[1]);
   EXPECT_EQ(kept[0], kept[1]);
+}
+
+TEST(ShellSystem, FactorizesOnTheCallingThreadAlone) {
+  // CHOLMOD asks OpenMP for teams of four threads in a supernodal factorisation (n > 128), and
+  // libgomp keeps a team's threads alive after it; facefit's factorisations take one.
+  const std::filesystem::path tasks = "/proc/self/task";
+  if (!std::filesystem::is_directory(tasks)) GTEST_SKIP() << "needs Linux's " << tasks;
+  const auto num_threads = [&] {
+    return std::distance(std::filesystem::directory_iterator(tasks),
+                         std::filesystem::directory_iterator());
+  };
+  const Mesh mesh = BumpyGrid(40, 6.0);
+  ShellSystem system(ComputeShellOperators(mesh.positions, mesh.triangles), {});
+  const auto before = num_threads();
+  system.Factorize(16.0, 6.0, 2.0, SomeWeights(mesh.num_vertices(), 0.7, 23));
+  system.Factorize(6.0, 3.0, 2.0, SomeWeights(mesh.num_vertices(), 0.6, 24));
+  EXPECT_EQ(system.num_factorizations(), 2);
+  EXPECT_EQ(num_threads(), before);
 }
 
 TEST_P(ShellSystemTest, FactorizingUnchangedInputsAgainDoesNothing) {
