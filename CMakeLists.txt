@@ -47,9 +47,10 @@ find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 find_library(STB_LIBRARY stb REQUIRED)
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
-# Only OpenMP's runtime, to size CHOLMOD's thread teams (util/parallel.h): facefit's own code is
-# not compiled with -fopenmp, so Eigen starts no OpenMP teams of its own.
-find_package(OpenMP REQUIRED COMPONENTS CXX)
+# The OpenMP runtime CHOLMOD links (GCC's libgomp, whichever compiler builds facefit), to size
+# CHOLMOD's thread teams (util/parallel.h). facefit's own code is not compiled with OpenMP, so
+# Eigen starts no OpenMP teams of its own.
+find_library(GOMP_LIBRARY NAMES gomp libgomp.so.1 REQUIRED)
 
 include_directories(SYSTEM ${STB_INCLUDE_DIR} ${CHOLMOD_INCLUDE_DIR})
 set(FACEFIT_WARNINGS -Wall -Wextra)
@@ -71,7 +72,7 @@ function(facefit_module name dir)
 endfunction()
 
 facefit_module(facefit_util src/facefit/util Eigen3::Eigen glog::glog nlohmann_json::nlohmann_json Threads::Threads
-               ${OpenMP_CXX_LIBRARIES})
+               ${GOMP_LIBRARY})
 facefit_module(facefit_mesh src/facefit/mesh facefit_util)
 facefit_module(facefit_geometry src/facefit/geometry facefit_mesh nanoflann::nanoflann)
 facefit_module(facefit_io src/facefit/io facefit_mesh tinyobjloader::tinyobjloader_double TinyGLTF::TinyGLTF ZLIB::ZLIB ${STB_LIBRARY})
