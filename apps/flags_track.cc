@@ -23,6 +23,11 @@ DEFINE_bool(track_reanchor, false,
             "pose) instead of the previous fit when it meets the frame better (re-anchoring, "
             "against drift).");
 
+DEFINE_bool(track_rest_on_first_fit, false,
+            "Frames after the first: the shell's rest shape is the first frame's fit (moved by the "
+            "frame's pose) instead of the template, so the shell resists only what moved since "
+            "the first frame.");
+
 DEFINE_bool(track_realign_suspect, false,
             "Frames after the first: when the verdict calls a tracked fit suspect, align and fit "
             "the frame afresh (as the first frame) and keep that fit when its verdict is ok or it "
@@ -74,6 +79,7 @@ TrackOptions TrackOptionsFromFlags() {
   options.next.factor_reuse.max_ratio = 1.0;
   options.rigid_iterations = FLAGS_track_rigid_iterations;
   options.reanchor = FLAGS_track_reanchor;
+  options.rest_on_first_fit = FLAGS_track_rest_on_first_fit;
   options.realign_suspect = FLAGS_track_realign_suspect;
   if (!FLAGS_template_landmarks.empty()) {
     options.template_landmarks = ReadVertexIndexList(FLAGS_template_landmarks);

@@ -53,7 +53,11 @@ struct TrackState {
   // The last two fitted faces in the template's frame (the smoothness terms' history; `shape`
   // the last, `previous_shape` the one before, empty until there is one).
   Points shape, previous_shape;
-  std::shared_ptr<ShellSystem> system;
+  std::shared_ptr<ShellSystem> system;  // The template's (null: the next session builds it).
+  // With TrackOptions::rest_on_first_fit: the anchor as a mesh (the template's triangles), the
+  // rest shape of the frames after the first, and its shell system.
+  Mesh first_fit;
+  std::shared_ptr<ShellSystem> first_fit_system;
 };
 
 // Records the frame just fitted as what the next one starts from.
@@ -400,6 +404,7 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
       }
       const Points& landmarks = full.fit.landmark_positions;
       FitResult fit;
+      std::shared_ptr<ShellSystem>* fit_system = &state.system;  // Where `fit`'s system is kept.
       Sim3 pose;
       nlohmann::json verdict;
       if (!state.started) {
@@ -419,9 +424,18 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
                                   size, options.rigid_iterations);
         pose = motion * state.pose;
         Points initial = motion.Apply(state.positions);
+        if (options.rest_on_first_fit && state.first_fit.num_vertices() == 0) {
+          state.first_fit.positions = state.anchor;
+          state.first_fit.triangles = template_mesh.triangles;
+        }
+        const Mesh& rest_mesh = options.rest_on_first_fit ? state.first_fit : template_mesh;
+        std::shared_ptr<ShellSystem>& rest_system =
+            options.rest_on_first_fit ? state.first_fit_system : state.system;
+        fit_system = &rest_system;
         bool anchored = false;
         if (options.reanchor) {
-          const FitSession probe(template_mesh, pose, options.next, state.system);  // Pairs only.
+          const FitSession probe(rest_mesh, pose, options.next, rest_system);  // Pairs only.
+          rest_system = probe.shell_system();
           // The first frame's face, rigidly moved onto this frame too, when it meets the frame
           // better than the previous fit does: a face back at rest stops carrying what the
           // frames between left.
@@ -430,7 +444,7 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
                           options.next, size, options.rigid_iterations);
           const Sim3 anchor_pose = anchor_motion * state.pose;
           const Points anchor = anchor_pose.Apply(state.anchor);
-          const Points rest = pose.Apply(template_mesh.positions);
+          const Points rest = pose.Apply(rest_mesh.positions);
           const double tau = 3.0 * state.rms;
           anchored = StartMisfit(probe, index, rest, anchor, tau) <
                      StartMisfit(probe, index, rest, initial, tau);
@@ -441,8 +455,8 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
           }
         }
         const double rigid_seconds = rigid_clock.Seconds();
-        FitSession session(template_mesh, pose, FrameFitOptions(options, state, pose, landmarks),
-                           state.system);
+        FitSession session(rest_mesh, pose, FrameFitOptions(options, state, pose, landmarks),
+                           rest_system);
         std::string tracked_failure;  // Why the tracked fit could not be made, if it could not.
         try {
           fit = session.Fit(index, &initial);
@@ -455,6 +469,7 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
         record["temporal"] = {
             {"start", anchored ? "first frame's fit, re-anchored" : "previous fit, rigidly moved"},
             {"reanchor", options.reanchor},
+            {"rest", options.rest_on_first_fit ? "first frame's fit" : "template"},
             {"rigid_iterations", options.rigid_iterations},
             {"rigid_seconds", rigid_seconds},
             {"rigid_rotation_deg", turn.angle() * 180.0 / M_PI},
@@ -488,12 +503,13 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
             record["temporal"]["start"] = "full alignment and fit (the tracked fit was suspect)";
             verdict = fresh.verdict;
             fit = std::move(fresh.run.fit);
+            fit_system = &state.system;
           }
         }
       }
       WriteMesh(FramePath(out_dir, k, "obj"), fit.fitted);
       Advance(pose, fit.fitted.positions, diagonal, fit.rms, &state);
-      state.system = fit.shell_system;
+      *fit_system = fit.shell_system;
       record["status"] = verdict.at("status");
       record["verdict"] = verdict;
       record["rms"] = fit.rms;

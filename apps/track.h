@@ -31,6 +31,11 @@ struct TrackOptions {
   // Re-anchoring: start each frame from the first frame's fit (under the frame's pose) instead of
   // the previous fit when its closest-point misfit on the frame is lower. Default false.
   bool reanchor = false;
+  // The shell's rest shape of frames after the first: the first frame's fit (under the frame's
+  // pose) instead of the template, so that the shell holds each frame to that face and measures
+  // only what moved since, not the person's difference from the template (its operators are built
+  // once, on the first tracked frame). Default false.
+  bool rest_on_first_fit = false;
   // A frame whose tracked fit the verdict calls suspect, or that cannot be fitted from the
   // previous fit at all (a jump the rigid update cannot follow, a cut in the recording), is
   // aligned and fitted afresh, as the first frame is; the fresh fit is kept when the tracked one

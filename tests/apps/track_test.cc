@@ -92,30 +92,42 @@ TEST(TrackCli, FollowsTheSequenceAndWritesFramesMetricsAndAnAnimatedGlb) {
 
 TEST(TrackCli, ResumeContinuesAfterTheLastCompleteFrameAndMatchesAWholeRun) {
   const std::string dir = MakeSequence("track_resume", 6);
-  // Re-anchoring: the resumed run also restores the first frame's fit as its anchor.
-  ASSERT_EQ(RunFacefit(Track(dir, dir + "/whole", "--track_reanchor")).exit_code, 0);
-  // A run that ended after frame 2: its later outputs removed, as a kill before them leaves it.
-  ASSERT_EQ(RunFacefit(Track(dir, dir + "/cut", "--track_reanchor")).exit_code, 0);
-  for (int k = 3; k < 6; ++k) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "/cut/frame_%05d", k);
-    fs::remove(dir + name + ".obj");
-    fs::remove(dir + name + ".json");
-  }
-  std::ofstream(dir + "/cut/frame_00003.obj.tmp-99-0") << "half a file";
-  const Outcome resumed = RunFacefit(Track(dir, dir + "/cut", "--resume --track_reanchor"));
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
-  EXPECT_NE(resumed.output.find("resuming at frame 3"), std::string::npos) << resumed.output;
-  EXPECT_FALSE(fs::exists(dir + "/cut/frame_00003.obj.tmp-99-0"));
-  // Frames 0-2 are the first run's; 3-5 follow from frame 2's mesh and pose as read back (exact:
-  // shortest round-trip numbers), on a fresh shell system where the whole run updated frame 0's
-  // factor, hence equal to rounding.
-  for (int k = 0; k < 6; ++k) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "/frame_%05d.obj", k);
-    const Mesh resumed_mesh = ReadMesh(dir + "/cut" + name),
-               whole = ReadMesh(dir + "/whole" + name);
-    EXPECT_LT((resumed_mesh.positions - whole.positions).cwiseAbs().maxCoeff(), 1e-6) << k;
+  // Re-anchoring: the resumed run also restores the first frame's fit as its anchor, and with
+  // --track_rest_on_first_fit as the rest shape of the frames after it.
+  for (const std::string flags :
+       {"--track_reanchor", "--track_reanchor --track_rest_on_first_fit"}) {
+    SCOPED_TRACE(flags);
+    fs::remove_all(dir + "/whole");
+    fs::remove_all(dir + "/cut");
+    ASSERT_EQ(RunFacefit(Track(dir, dir + "/whole", flags)).exit_code, 0);
+    // A run that ended after frame 2: its later outputs removed, as a kill before them leaves it.
+    ASSERT_EQ(RunFacefit(Track(dir, dir + "/cut", flags)).exit_code, 0);
+    for (int k = 3; k < 6; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "/cut/frame_%05d", k);
+      fs::remove(dir + name + ".obj");
+      fs::remove(dir + name + ".json");
+    }
+    std::ofstream(dir + "/cut/frame_00003.obj.tmp-99-0") << "half a file";
+    const Outcome resumed = RunFacefit(Track(dir, dir + "/cut", "--resume " + flags));
+    ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+    EXPECT_NE(resumed.output.find("resuming at frame 3"), std::string::npos) << resumed.output;
+    EXPECT_FALSE(fs::exists(dir + "/cut/frame_00003.obj.tmp-99-0"));
+    // Frames 0-2 are the first run's; 3-5 follow from frame 2's mesh and pose as read back
+    // (exact: shortest round-trip numbers), on a fresh shell system where the whole run updated
+    // an earlier factor, hence equal to rounding.
+    for (int k = 0; k < 6; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "/frame_%05d.obj", k);
+      const Mesh resumed_mesh = ReadMesh(dir + "/cut" + name),
+                 whole = ReadMesh(dir + "/whole" + name);
+      EXPECT_LT((resumed_mesh.positions - whole.positions).cwiseAbs().maxCoeff(), 1e-6) << k;
+    }
+    const nlohmann::json metrics =
+        nlohmann::json::parse(testing::ReadFile(dir + "/cut/metrics.json"));
+    EXPECT_EQ(
+        metrics.at("frames").at(4).at("temporal").at("rest"),
+        flags.find("rest_on_first_fit") != std::string::npos ? "first frame's fit" : "template");
   }
 }
 
