@@ -206,9 +206,10 @@ Sim3 RigidUpdate(const Points& previous, const Triangles& triangles, const Surfa
   PointToPlaneSolveOptions solve;
   solve.estimate_scale = false;
   Sim3 motion;
+  NearbyTriangles nearby;  // The sample moves little from round to round.
   for (int round = 0; round < iterations; ++round) {
     const Points moved = motion.Apply(source);
-    const Pairs pairs = FindPairs(moved, motion.Rotate(normals), {}, scan, rules);
+    const Pairs pairs = FindPairs(moved, motion.Rotate(normals), {}, scan, rules, &nearby);
     if (pairs.NumAccepted() < 6) break;
     Sim3 step;
     if (!EstimateSimilarityPointToPlane(moved, pairs.target, pairs.target_normal, pairs.weight,
