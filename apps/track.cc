@@ -48,27 +48,26 @@ struct TrackState {
   double diagonal = 0.0;  // Its scan's bounding-box diagonal (a unit check).
   double rms = 0.0;       // Its fit's RMS over accepted pairs.
   // The first fitted frame's face in the template's frame (its pose undone): re-anchoring's
-  // other start.
-  Points anchor;
+  // other start, and with TrackOptions::rest_on_first_fit the later frames' rest shape.
+  Mesh anchor;
   // The last two fitted faces in the template's frame (the smoothness terms' history; `shape`
   // the last, `previous_shape` the one before, empty until there is one).
   Points shape, previous_shape;
   std::shared_ptr<ShellSystem> system;  // The template's (null: the next session builds it).
-  // With TrackOptions::rest_on_first_fit: the anchor as a mesh (the template's triangles), the
-  // rest shape of the frames after the first, and its shell system.
-  Mesh first_fit;
-  std::shared_ptr<ShellSystem> first_fit_system;
+  std::shared_ptr<ShellSystem> anchor_system;  // The anchor's, as a rest shape (null: as above).
 };
 
 // Records the frame just fitted as what the next one starts from.
-void Advance(const Sim3& pose, const Points& positions, double diagonal, double rms,
-             TrackState* state) {
+void Advance(const Sim3& pose, const Mesh& fitted, double diagonal, double rms, TrackState* state) {
   state->previous_shape = std::move(state->shape);
-  state->shape = pose.Inverse().Apply(positions);
-  if (!state->started) state->anchor = state->shape;
+  state->shape = pose.Inverse().Apply(fitted.positions);
+  if (!state->started) {
+    state->anchor.positions = state->shape;
+    state->anchor.triangles = fitted.triangles;
+  }
   state->started = true;
   state->pose = pose;
-  state->positions = positions;
+  state->positions = fitted.positions;
   state->diagonal = diagonal;
   state->rms = rms;
 }
@@ -98,7 +97,7 @@ int ResumePoint(const std::string& dir, const std::vector<std::string>& frames, 
     if (record.value("status", "") == "skipped") continue;
     if (!fs::is_regular_file(FramePath(dir, k, "obj"))) break;
     Advance(Sim3FromJson(record.at("scan_from_template"), FramePath(dir, k, "json")),
-            ReadMesh(FramePath(dir, k, "obj")).positions, record.at("scan_diagonal").get<double>(),
+            ReadMesh(FramePath(dir, k, "obj")), record.at("scan_diagonal").get<double>(),
             record.at("rms").get<double>(), state);
   }
   return k;
@@ -425,13 +424,9 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
                                   size, options.rigid_iterations);
         pose = motion * state.pose;
         Points initial = motion.Apply(state.positions);
-        if (options.rest_on_first_fit && state.first_fit.num_vertices() == 0) {
-          state.first_fit.positions = state.anchor;
-          state.first_fit.triangles = template_mesh.triangles;
-        }
-        const Mesh& rest_mesh = options.rest_on_first_fit ? state.first_fit : template_mesh;
+        const Mesh& rest_mesh = options.rest_on_first_fit ? state.anchor : template_mesh;
         std::shared_ptr<ShellSystem>& rest_system =
-            options.rest_on_first_fit ? state.first_fit_system : state.system;
+            options.rest_on_first_fit ? state.anchor_system : state.system;
         fit_system = &rest_system;
         bool anchored = false;
         if (options.reanchor) {
@@ -441,10 +436,10 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
           // better than the previous fit does: a face back at rest stops carrying what the
           // frames between left.
           const Sim3 anchor_motion =
-              RigidUpdate(state.pose.Apply(state.anchor), template_mesh.triangles, index,
+              RigidUpdate(state.pose.Apply(state.anchor.positions), template_mesh.triangles, index,
                           options.next, size, options.rigid_iterations);
           const Sim3 anchor_pose = anchor_motion * state.pose;
-          const Points anchor = anchor_pose.Apply(state.anchor);
+          const Points anchor = anchor_pose.Apply(state.anchor.positions);
           const Points rest = pose.Apply(rest_mesh.positions);
           const double tau = 3.0 * state.rms;
           anchored = StartMisfit(probe, index, rest, anchor, tau) <
@@ -509,7 +504,7 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
         }
       }
       WriteMesh(FramePath(out_dir, k, "obj"), fit.fitted);
-      Advance(pose, fit.fitted.positions, diagonal, fit.rms, &state);
+      Advance(pose, fit.fitted, diagonal, fit.rms, &state);
       *fit_system = fit.shell_system;
       record["status"] = verdict.at("status");
       record["verdict"] = verdict;

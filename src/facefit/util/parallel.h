@@ -56,7 +56,7 @@ void ParallelChunks(int count, int min_items_per_thread, const Work& work) {
 // are short and memory-bound: beside facefit's own threads (a factorisation ahead on the other
 // core, two-thread solves, a batch's other jobs) the teams cost more in wake-ups than they save.
 // On two cores a closed-form fit of the ICT template made 20k context switches and took 0.1-0.2 s
-// longer, the Ceres twin 1.1M and 7 s longer. After this call, OpenMP teams asked for by the
+// longer, the Ceres twin 1.1M and 3.5-7 s longer. After this call, OpenMP teams asked for by the
 // calling thread have one thread (dynamic teams, one thread wanted). It is the calling thread's
 // setting, so each thread that factorises calls it. The loops write disjoint entries, so a
 // factor's bits do not depend on its team's size.
