@@ -18,10 +18,19 @@ DEFINE_int32(track_rigid_iterations, 10,
              "ICP iterations of the rigid update that moves the previous fit onto each new frame "
              "before its shell iterations (>= 0; 0: none).");
 
+DEFINE_double(track_normal_angle_deg, 0.0,
+              "Frames after the first: reject a pair when the scan's normal and the vertex's "
+              "differ by more than this (degrees, (0, 180]; 0: --fit_reject_normal_angle_deg).");
+
 DEFINE_bool(track_reanchor, false,
             "Frames after the first: start from the first frame's fit (moved by the frame's "
             "pose) instead of the previous fit when it meets the frame better (re-anchoring, "
             "against drift).");
+
+DEFINE_bool(track_predict, false,
+            "Frames after the first: also try the start the last two fits' motion predicts "
+            "(constant velocity, in the template's frame) and take it when it meets the frame "
+            "better than the previous fit (and than the first frame's fit, re-anchoring).");
 
 DEFINE_bool(track_rest_on_first_fit, false,
             "Frames after the first: the shell's rest shape is the first frame's fit (moved by the "
@@ -77,8 +86,16 @@ TrackOptions TrackOptionsFromFlags() {
   options.next.schedule.iterations_per_stage = FLAGS_track_iterations;
   // One stiffness for every frame: the factor follows the pairs by exact low-rank updates.
   options.next.factor_reuse.max_ratio = 1.0;
+  if (FLAGS_track_normal_angle_deg != 0.0) {
+    if (!(FLAGS_track_normal_angle_deg > 0.0 && FLAGS_track_normal_angle_deg <= 180.0)) {
+      ThrowExpected("--track_normal_angle_deg", "0 or an angle in (0, 180] degrees",
+                    std::to_string(FLAGS_track_normal_angle_deg));
+    }
+    options.next.max_normal_angle_deg = FLAGS_track_normal_angle_deg;
+  }
   options.rigid_iterations = FLAGS_track_rigid_iterations;
   options.reanchor = FLAGS_track_reanchor;
+  options.predict = FLAGS_track_predict;
   options.rest_on_first_fit = FLAGS_track_rest_on_first_fit;
   options.realign_suspect = FLAGS_track_realign_suspect;
   if (!FLAGS_template_landmarks.empty()) {

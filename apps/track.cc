@@ -428,26 +428,39 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
         std::shared_ptr<ShellSystem>& rest_system =
             options.rest_on_first_fit ? state.anchor_system : state.system;
         fit_system = &rest_system;
-        bool anchored = false;
-        if (options.reanchor) {
+        // The starts that compete by their misfit on the frame: the previous fit (rigidly
+        // moved), its prediction from the last two fits, the first frame's fit (re-anchoring).
+        const bool predicts = options.predict && state.previous_shape.rows() == state.shape.rows();
+        std::string start = "previous fit, rigidly moved";
+        if (options.reanchor || predicts) {
           const FitSession probe(rest_mesh, pose, options.next, rest_system);  // Pairs only.
           rest_system = probe.shell_system();
-          // The first frame's face, rigidly moved onto this frame too, when it meets the frame
-          // better than the previous fit does: a face back at rest stops carrying what the
-          // frames between left.
-          const Sim3 anchor_motion =
-              RigidUpdate(state.pose.Apply(state.anchor.positions), template_mesh.triangles, index,
-                          options.next, size, options.rigid_iterations);
-          const Sim3 anchor_pose = anchor_motion * state.pose;
-          const Points anchor = anchor_pose.Apply(state.anchor.positions);
           const Points rest = pose.Apply(rest_mesh.positions);
           const double tau = 3.0 * state.rms;
-          anchored = StartMisfit(probe, index, rest, anchor, tau) <
-                     StartMisfit(probe, index, rest, initial, tau);
-          if (anchored) {
-            motion = anchor_motion;
-            pose = anchor_pose;
-            initial = anchor;
+          double best = StartMisfit(probe, index, rest, initial, tau);
+          if (predicts) {
+            Points predicted = pose.Apply(2.0 * state.shape - state.previous_shape);
+            const double misfit = StartMisfit(probe, index, rest, predicted, tau);
+            if (misfit < best) {
+              best = misfit;
+              initial = std::move(predicted);
+              start = "prediction from the last two fits";
+            }
+          }
+          if (options.reanchor) {
+            // The first frame's face, rigidly moved onto this frame too, when it meets the frame
+            // better: a face back at rest stops carrying what the frames between left.
+            const Sim3 anchor_motion =
+                RigidUpdate(state.pose.Apply(state.anchor.positions), template_mesh.triangles,
+                            index, options.next, size, options.rigid_iterations);
+            const Sim3 anchor_pose = anchor_motion * state.pose;
+            Points anchor = anchor_pose.Apply(state.anchor.positions);
+            if (StartMisfit(probe, index, rest, anchor, tau) < best) {
+              motion = anchor_motion;
+              pose = anchor_pose;
+              initial = std::move(anchor);
+              start = "first frame's fit, re-anchored";
+            }
           }
         }
         const double rigid_seconds = rigid_clock.Seconds();
@@ -463,8 +476,10 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
         record["index_seconds"] = index_seconds;
         const Eigen::AngleAxisd turn(motion.rotation);
         record["temporal"] = {
-            {"start", anchored ? "first frame's fit, re-anchored" : "previous fit, rigidly moved"},
+            {"start", start},
             {"reanchor", options.reanchor},
+            {"predict", options.predict},
+            {"normal_angle_deg", options.next.max_normal_angle_deg},
             {"rest", options.rest_on_first_fit ? "first frame's fit" : "template"},
             {"rigid_iterations", options.rigid_iterations},
             {"rigid_seconds", rigid_seconds},

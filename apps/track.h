@@ -23,7 +23,8 @@ namespace facefit::app {
 struct TrackOptions {
   // The first frame's alignment and fit (the `fit` flags).
   ScanFitOptions first;
-  // Every later frame's fit: first.fit with one stage at the last stage's coefficients.
+  // Every later frame's fit: first.fit with one stage at the last stage's coefficients (and the
+  // normal test of --track_normal_angle_deg when set).
   ShellFitOptions next;
   // Rounds of the rigid update (point-to-plane ICP of the previous fit onto the frame, the fit's
   // pair rules); 0 skips it.
@@ -31,6 +32,12 @@ struct TrackOptions {
   // Re-anchoring: start each frame from the first frame's fit (under the frame's pose) instead of
   // the previous fit when its closest-point misfit on the frame is lower. Default false.
   bool reanchor = false;
+  // Prediction: the place the last two fits' motion predicts (constant velocity, in the template's
+  // frame, under the frame's pose) is a third start, taken when its closest-point misfit on the
+  // frame is the lowest of the starts. A face in motion moves along its own surface (an opening
+  // jaw slides the chin down itself), where closest points see little, so a fit that starts
+  // where the last frame was falls behind. Default false.
+  bool predict = false;
   // The shell's rest shape of frames after the first: the first frame's fit (under the frame's
   // pose) instead of the template, so that the shell holds each frame to that face and measures
   // only what moved since, not the person's difference from the template (its operators are built

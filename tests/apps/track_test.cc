@@ -93,9 +93,11 @@ TEST(TrackCli, FollowsTheSequenceAndWritesFramesMetricsAndAnAnimatedGlb) {
 TEST(TrackCli, ResumeContinuesAfterTheLastCompleteFrameAndMatchesAWholeRun) {
   const std::string dir = MakeSequence("track_resume", 6);
   // Re-anchoring: the resumed run also restores the first frame's fit as its anchor, and with
-  // --track_rest_on_first_fit as the rest shape of the frames after it.
+  // --track_rest_on_first_fit as the rest shape of the frames after it; with --track_predict,
+  // the last two fits that predict frame 3.
   for (const std::string flags :
-       {"--track_reanchor", "--track_reanchor --track_rest_on_first_fit"}) {
+       {"--track_reanchor", "--track_reanchor --track_rest_on_first_fit",
+        "--track_reanchor --track_rest_on_first_fit --track_predict --track_normal_angle_deg=45"}) {
     SCOPED_TRACE(flags);
     fs::remove_all(dir + "/whole");
     fs::remove_all(dir + "/cut");
@@ -129,6 +131,45 @@ TEST(TrackCli, ResumeContinuesAfterTheLastCompleteFrameAndMatchesAWholeRun) {
         metrics.at("frames").at(4).at("temporal").at("rest"),
         flags.find("rest_on_first_fit") != std::string::npos ? "first frame's fit" : "template");
   }
+}
+
+// A jaw that keeps opening slides the chin down its own surface, where closest points see
+// little: a frame started where the last fit was falls behind, and one started where the last two
+// fits' motion predicts keeps up.
+TEST(TrackCli, APredictedStartFollowsAnOpeningJawCloserThanThePreviousFit) {
+  const std::string dir = testing::MakeTempDir("track_predict");
+  ASSERT_EQ(RunFacefit("synth-template --resolution=2000 --out_mesh=" + dir + "/t.obj").exit_code,
+            0);
+  const Outcome s = RunFacefit(
+      "synth-sequence --seed=5 --resolution=2000 --num_frames=10 --head_motion_deg=0 "
+      "--expression=jaw_open:0:1 --out_dir=" +
+      dir + "/seq");
+  ASSERT_EQ(s.exit_code, 0) << s.output;
+  double mean_error[2] = {0.0, 0.0};
+  int predicted_starts = 0;
+  for (const bool predict : {false, true}) {
+    const std::string out = dir + (predict ? "/predicted" : "/previous");
+    const Outcome run =
+        RunFacefit(Track(dir, out,
+                         std::string("--track_iterations=10 --track_normal_angle_deg=45") +
+                             (predict ? " --track_predict" : "")));
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    const nlohmann::json metrics = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
+    for (int k = 2; k < 10; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "frame_%05d", k);
+      mean_error[predict] += MeanError(ReadMesh(out + "/" + name + ".obj"),
+                                       ReadMesh(dir + "/seq/" + name + "/ground_truth.ply")) /
+                             8.0;
+      const nlohmann::json& temporal = metrics.at("frames").at(k).at("temporal");
+      EXPECT_EQ(temporal.at("predict"), predict);
+      EXPECT_EQ(temporal.at("normal_angle_deg"), 45.0);
+      if (temporal.at("start") == "prediction from the last two fits") ++predicted_starts;
+    }
+  }
+  EXPECT_GE(predicted_starts, 4);
+  EXPECT_LT(mean_error[1], mean_error[0] - 0.1)
+      << "previous " << mean_error[0] << ", predicted " << mean_error[1];
 }
 
 TEST(TrackCli, UnreadableAndMixedUnitFramesAreSkippedAndReported) {
