@@ -179,13 +179,16 @@ void BenchCapture(const std::string& template_path, const TrackOptions& options,
   std::printf(
       "\nfacefit bench-track: the capture %s (%zu frames of %d vertices, one topology), "
       "%d-vertex template; tracked (--track_iterations=%d, --track_rigid_iterations=%d, "
-      "--track_reanchor=%s) against a fit of every frame from scratch. Correspondence error: "
+      "--track_reanchor=%s, --track_predict=%s, normal test %g degrees) against a fit of every "
+      "frame from scratch. Correspondence error: "
       "how far a tracked vertex lies from where its barycentric point on the first frame moved, "
       "over the %d template vertices on the first frame's surface; surface: their mean distance "
       "to the frame. Scan units.\n\n",
       FLAGS_bench_track_capture.c_str(), frames.size(), meshes[0].num_vertices(),
       template_mesh.num_vertices(), options.next.schedule.iterations_per_stage,
-      options.rigid_iterations, options.reanchor ? "true" : "false", correspondence.measured());
+      options.rigid_iterations, options.reanchor ? "true" : "false",
+      options.predict ? "true" : "false", options.next.max_normal_angle_deg,
+      correspondence.measured());
   std::printf(
       "| frame | tracked: correspondence mean | median | p90 | surface | from scratch: "
       "correspondence mean | median | p90 | surface | from scratch verdict |\n"
@@ -293,13 +296,15 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
       "facefit bench-track: %zu frames of %s, --expression=%s "
       "--head_motion_deg=%g --seed=%llu, %d-vertex template; tracked "
       "(--track_iterations=%d, --track_rigid_iterations=%d, --track_reanchor=%s, "
-      "--track_velocity_weight=%g, --track_acceleration_weight=%g%s) against a fit of every frame "
+      "--track_predict=%s, normal test %g degrees, --track_velocity_weight=%g, "
+      "--track_acceleration_weight=%g%s) against a fit of every frame "
       "from scratch (its own alignment, full schedule)\n\n",
       frames.size(), source.c_str(), FLAGS_bench_track_expression.c_str(),
       FLAGS_bench_track_head_motion_deg, static_cast<unsigned long long>(FLAGS_bench_track_seed),
       template_mesh.num_vertices(), options.next.schedule.iterations_per_stage,
-      options.rigid_iterations, options.reanchor ? "true" : "false", options.velocity_weight,
-      options.acceleration_weight,
+      options.rigid_iterations, options.reanchor ? "true" : "false",
+      options.predict ? "true" : "false", options.next.max_normal_angle_deg,
+      options.velocity_weight, options.acceleration_weight,
       FLAGS_bench_track_landmarks
           ? (", " + std::to_string(options.template_landmarks.size()) +
              " landmarks beside every frame, noise " +
