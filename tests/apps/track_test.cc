@@ -27,14 +27,16 @@ namespace fs = std::filesystem;
 using testing::Outcome;
 using testing::RunFacefit;
 
-// A 2000-vertex template and a sequence that opens the jaw, smiling, and closes it again.
-std::string MakeSequence(const std::string& name, int frames) {
+// A 2000-vertex template and a sequence of `expression`'s ramps (by default the jaw opens,
+// smiling, and closes again).
+std::string MakeSequence(const std::string& name, int frames,
+                         const std::string& expression = "jaw_open:0:0.6:0,smile_left:0:0.5:0") {
   const std::string dir = testing::MakeTempDir(name);
   const Outcome t = RunFacefit("synth-template --resolution=2000 --out_mesh=" + dir + "/t.obj");
   EXPECT_EQ(t.exit_code, 0) << t.output;
   const Outcome s = RunFacefit(
       "synth-sequence --seed=5 --resolution=2000 --num_frames=" + std::to_string(frames) +
-      " --expression=jaw_open:0:0.6:0,smile_left:0:0.5:0 --out_dir=" + dir + "/seq");
+      " --expression=" + expression + " --out_dir=" + dir + "/seq");
   EXPECT_EQ(s.exit_code, 0) << s.output;
   return dir;
 }
@@ -137,14 +139,7 @@ TEST(TrackCli, ResumeContinuesAfterTheLastCompleteFrameAndMatchesAWholeRun) {
 // little: a frame started where the last fit was falls behind, and one started where the last two
 // fits' motion predicts keeps up.
 TEST(TrackCli, APredictedStartFollowsAnOpeningJawCloserThanThePreviousFit) {
-  const std::string dir = testing::MakeTempDir("track_predict");
-  ASSERT_EQ(RunFacefit("synth-template --resolution=2000 --out_mesh=" + dir + "/t.obj").exit_code,
-            0);
-  const Outcome s = RunFacefit(
-      "synth-sequence --seed=5 --resolution=2000 --num_frames=10 --head_motion_deg=0 "
-      "--expression=jaw_open:0:1 --out_dir=" +
-      dir + "/seq");
-  ASSERT_EQ(s.exit_code, 0) << s.output;
+  const std::string dir = MakeSequence("track_predict", 10, "jaw_open:0:1");
   double mean_error[2] = {0.0, 0.0};
   int predicted_starts = 0;
   for (const bool predict : {false, true}) {
@@ -223,14 +218,7 @@ TEST(TrackCli, UnreadableAndMixedUnitFramesAreSkippedAndReported) {
 // plain tracking loses frames 2 and 3; --track_realign_suspect aligns the frames after each cut
 // afresh (2 and 4; 3 follows 2) and every frame ends near the first's accuracy.
 TEST(TrackCli, RealignSuspectRecoversFramesTheRigidUpdateCannotFollow) {
-  const std::string dir = testing::MakeTempDir("track_cut");
-  ASSERT_EQ(RunFacefit("synth-template --resolution=2000 --out_mesh=" + dir + "/t.obj").exit_code,
-            0);
-  const Outcome sequence = RunFacefit(
-      "synth-sequence --seed=5 --resolution=2000 --num_frames=5 --expression=jaw_open:0:0.2:0 "
-      "--out_dir=" +
-      dir + "/seq");
-  ASSERT_EQ(sequence.exit_code, 0) << sequence.output;
+  const std::string dir = MakeSequence("track_cut", 5, "jaw_open:0:0.2:0");
   for (const char* name : {"frame_00002", "frame_00003"}) {
     for (const char* file : {"scan.ply", "ground_truth.ply"}) {
       const std::string path = dir + "/seq/" + name + "/" + file;
