@@ -663,10 +663,10 @@ int RunBenchFit(const std::vector<std::string>& positional) {
   const SicpOptions sicp_options = SicpOptionsFromFlags();
   std::printf(
       "facefit bench-fit: schedule ks %g -> %g, kb %g -> %g, kc %g, %d stages x %d "
-      "iterations; normalisation %s; rejections re-decided every %s\n",
+      "iterations (taper %g); normalisation %s; rejections re-decided every %s\n",
       base.schedule.ks_start, base.schedule.ks_end, base.schedule.kb_start, base.schedule.kb_end,
       base.schedule.kc, base.schedule.stages, base.schedule.iterations_per_stage,
-      ShellNormalizationName(base.operators.normalization).c_str(),
+      base.schedule.iteration_taper, ShellNormalizationName(base.operators.normalization).c_str(),
       RejectionRefreshName(base.rejection_refresh).c_str());
 
   nlohmann::json out;

@@ -459,11 +459,11 @@ int RunCompare(const std::vector<std::string>& positional) {
   FitResult fit_reference;
   if (any_fit) {
     std::printf(
-        "fits: %d stages x %d iterations (ks %g -> %g, kb %g -> %g, kc %g); loss scale %g of "
-        "the template size %.4g; reference fit_reference\n",
-        base.schedule.stages, base.schedule.iterations_per_stage, base.schedule.ks_start,
-        base.schedule.ks_end, base.schedule.kb_start, base.schedule.kb_end, base.schedule.kc,
-        base.loss_scale, h);
+        "fits: %d stages x %d iterations (taper %g; ks %g -> %g, kb %g -> %g, kc %g); loss scale "
+        "%g of the template size %.4g; reference fit_reference\n",
+        base.schedule.stages, base.schedule.iterations_per_stage, base.schedule.iteration_taper,
+        base.schedule.ks_start, base.schedule.ks_end, base.schedule.kb_start, base.schedule.kb_end,
+        base.schedule.kc, base.loss_scale, h);
     fit_reference = session.Fit(scan_index);
   }
   std::fflush(stdout);

@@ -35,6 +35,11 @@ DEFINE_int32(stages, 5,
              "Annealing stages (1..1000); ks and kb decrease geometrically from start to end.");
 DEFINE_int32(iterations_per_stage, 8,
              "Fit iterations per stage (1..1000): closest points re-found, then one solve.");
+DEFINE_double(iteration_taper, 0.5,
+              "Moves fit iterations from the soft stages to the stiff ones, in [0, 1): stage k of "
+              "n gets round(N (1 + taper (1 - 2k / (n - 1)))), N = --iterations_per_stage, so "
+              "the total stays about n N (0.5 with 5 x 8: 12, 10, 8, 6, 4; 0: N every stage, as "
+              "the paper).");
 DEFINE_double(fit_factor_reuse_ratio, 8.0,
               "Closed form without a loss: a stage whose ks, kb and kc are all within this ratio "
               "of the last factorised stage's keeps that factor as the preconditioner of "
@@ -138,6 +143,7 @@ ShellFitOptions ShellFitOptionsFromFlags() {
   options.schedule.kb_end = FLAGS_kb_end;
   options.schedule.stages = FLAGS_stages;
   options.schedule.iterations_per_stage = FLAGS_iterations_per_stage;
+  options.schedule.iteration_taper = FLAGS_iteration_taper;
   options.factor_reuse.max_ratio = FLAGS_fit_factor_reuse_ratio;
   options.factor_reuse.cg_steps = FLAGS_fit_factor_reuse_cg_steps;
   options.factorize_ahead = FLAGS_fit_factorize_ahead;

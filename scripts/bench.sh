@@ -295,11 +295,12 @@ if sections_all:
     m = load("fit_8k.json")
     emit("## 1. Time per stage and memory (default case)")
     emit()
-    emit("Synthetic 8k-vertex template on a %d-point scan, default flags (%d stages x %d iterations, "
+    emit("Synthetic 8k-vertex template on a %d-point scan, default flags (%d stages, %s iterations, "
          "eq. 5, CHOLMOD, %d factorisations, %d of them made during the stage before): alignment "
          "%.3f s (%d SICP iterations), fit %.3f s (setup %.3f, pairs %.3f, solve %.3f), peak "
          "memory %.0f MB." %
-         (m["scan_vertices"], len(m["stages"]), m["stages"][0]["iterations"], m["factorizations"],
+         (m["scan_vertices"], len(m["stages"]),
+          ", ".join(str(s["iterations"]) for s in m["stages"]), m["factorizations"],
           m["factorizations_ahead"],
           m["alignment"]["seconds"], m["alignment"]["iterations"], m["seconds"],
           m["setup_seconds"], m["pair_seconds"], m["solve_seconds"], m["peak_memory_mb"]))

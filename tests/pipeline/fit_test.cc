@@ -5,6 +5,8 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "facefit/pipeline/schedule.h"
 #include "facefit/pipeline/shell_irls.h"
@@ -420,6 +422,46 @@ TEST(Schedule, DecreasesGeometricallyFromStartToEnd) {
   }
   options.stages = 1;
   EXPECT_DOUBLE_EQ(AnnealingSchedule(options).front().ks, 1.0);  // One stage: the end values.
+}
+
+TEST(Schedule, TaperMovesIterationsToTheStiffStagesAndKeepsTheirTotal) {
+  auto iterations = [](int stages, int per_stage, double taper) {
+    ScheduleOptions options;
+    options.stages = stages;
+    options.iterations_per_stage = per_stage;
+    options.iteration_taper = taper;
+    std::vector<int> counts;
+    for (const StageCoefficients& stage : AnnealingSchedule(options)) {
+      counts.push_back(stage.iterations);
+    }
+    return counts;
+  };
+  EXPECT_EQ(iterations(5, 8, 0.5), (std::vector<int>{12, 10, 8, 6, 4}));
+  const std::vector<std::pair<int, int>> shapes = {{5, 8}, {10, 10}, {4, 5}, {3, 3}, {7, 1}};
+  for (const auto& [stages, per_stage] : shapes) {
+    for (const double taper : {0.0, 0.25, 0.5, 0.9}) {
+      const std::vector<int> counts = iterations(stages, per_stage, taper);
+      int total = 0;
+      for (size_t k = 0; k < counts.size(); ++k) {
+        EXPECT_GE(counts[k], 1);
+        if (k > 0) {
+          EXPECT_LE(counts[k], counts[k - 1]) << "stage " << k;
+        }
+        if (taper == 0.0) {
+          EXPECT_EQ(counts[k], per_stage);
+        }
+        total += counts[k];
+      }
+      // Rounding moves each stage by at most half an iteration; the floor of 1 adds at most one.
+      EXPECT_LE(std::abs(total - stages * per_stage), stages) << stages << " x " << per_stage;
+    }
+  }
+  EXPECT_EQ(iterations(1, 6, 0.5), std::vector<int>{6});  // One stage keeps its count.
+  ScheduleOptions bad;
+  for (const double taper : {-0.1, 1.0, std::nan("")}) {
+    bad.iteration_taper = taper;
+    EXPECT_THROW(bad.Check(), InputError) << taper;
+  }
 }
 
 // The IRLS twin: the closed form with reweighting and Ceres with the loss applied natively

@@ -34,6 +34,9 @@ Sim3 TruePose() {
 ShellFitOptions ProbeOptions() {
   ShellFitOptions options;
   options.schedule.iterations_per_stage = 3;
+  // Three in every stage, where the bounds below were measured (tapered, the softest stage
+  // gets two, and three rounds close a sixth of the scale gap instead of a quarter).
+  options.schedule.iteration_taper = 0.0;
   options.max_distance = 0.3;  // The 6 % scale error below moves the rim by ~0.07 h.
   return options;
 }

@@ -1,5 +1,6 @@
 #include "facefit/pipeline/schedule.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -52,6 +53,9 @@ void ScheduleOptions::Check() const {
     ThrowExpected("iterations_per_stage", "an integer in [1, 1000]",
                   std::to_string(iterations_per_stage));
   }
+  if (!(iteration_taper >= 0.0 && iteration_taper < 1.0)) {
+    ThrowExpected("iteration_taper", "a number in [0, 1)", Number(iteration_taper));
+  }
 }
 
 std::vector<StageCoefficients> AnnealingSchedule(const ScheduleOptions& options) {
@@ -65,7 +69,10 @@ std::vector<StageCoefficients> AnnealingSchedule(const ScheduleOptions& options)
                    ? 0.0
                    : options.kb_start * std::pow(options.kb_end / options.kb_start, t);
     stage.kc = options.kc;
-    stage.iterations = options.iterations_per_stage;
+    const double share =
+        options.stages == 1 ? 1.0 : 1.0 + options.iteration_taper * (1.0 - 2.0 * t);
+    stage.iterations =
+        std::max(1, static_cast<int>(std::lround(options.iterations_per_stage * share)));
   }
   return schedule;
 }

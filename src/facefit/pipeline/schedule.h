@@ -27,11 +27,19 @@ struct ScheduleOptions {
   double kc = 2.0;
   // Number of stages, in [1, 1000]. Default 5 (the paper's; configs/paper.flags).
   int stages = 5;
-  // Fit iterations (correspondences re-found, then one shell solve) per stage, in [1, 1000].
+  // Fit iterations (correspondences re-found, then one shell solve) per stage on average (see
+  // iteration_taper), in [1, 1000].
   // Default 8 (the paper: 5): the fit converges like ICP, and iterations within a stage lower
   // the vertex error more than stages do (README, "Kept factors"); with ShellFitOptions' kept
   // factors 5 x 8 costs what 5 x 5 with exact solves did.
   int iterations_per_stage = 8;
+  // Moves iterations from the soft stages to the stiff ones, in [0, 1): stage k of n gets
+  // round(N (1 + taper (1 - 2 k / (n - 1)))) iterations (at least 1), N = iterations_per_stage,
+  // so the total stays about n N. Default 0.5 (5 x 8: 12, 10, 8, 6, 4): a stiff stage's
+  // closest-point iterations still slide the whole template into place when a uniform schedule
+  // moves on, and what it leaves the softer stages keep as tangential error (README, "The
+  // tapered schedule"). 0 gives every stage N, as the paper (configs/paper.flags).
+  double iteration_taper = 0.5;
 
   // Throws InputError naming the field when a value is out of range or contradicts another
   // (ks_end > ks_start, ...).
