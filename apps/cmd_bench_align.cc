@@ -192,26 +192,62 @@ struct Outcome {
   double index_seconds = 0.0, search_seconds = 0.0;  // Parts of `seconds`.
   bool success = false;
   // Head cases: mean vertex error (mm) of the default fit from this pose, and that minus the
-  // same fit's from the truth (the pose penalty); NaN elsewhere.
+  // same fit's from the truth (the pose penalty); NaN elsewhere. The penalty also over the
+  // template's core and over the rest of it, its outline (FitErrors).
   double fit_error_mm = NAN, pose_penalty_mm = NAN;
+  double core_penalty_mm = NAN, outline_penalty_mm = NAN;
   FitVerdict verdict;  // Of the fit from this pose (head cases).
 };
 
-// Mean vertex error (mm) against the true face of the fit (the fit flags' options) from
-// `rest_pose`, and, when `verdict` is given, the fit's verdict with `aligned` the alignment
-// `rest_pose` came from.
-double FitErrorMm(const BenchCase& c, const StretchedSimilarity& rest_pose,
-                  const ShellFitOptions& options, const AlignResult* aligned = nullptr,
-                  FitVerdict* verdict = nullptr) {
+// The verdict's view of a case's template (its core and mirror pairs), made once per template.
+const VerdictTemplate& JudgedTemplate(const Mesh& template_mesh) {
+  static std::map<const Mesh*, VerdictTemplate> judged;
+  auto it = judged.find(&template_mesh);
+  if (it == judged.end()) {
+    it = judged.emplace(&template_mesh, MakeVerdictTemplate(template_mesh, VerdictOptions())).first;
+  }
+  return it->second;
+}
+
+// Mean vertex error (mm) of a fit against the true face: over every template vertex, over the
+// template's core (VerdictTemplate::core: off its openings, farthest from its outline) and over
+// the rest, the outline (on the ICT template: neck, ears, temples, the forehead's top), where the
+// surface has the least to hold a vertex in place along it.
+struct FitErrors {
+  double all = NAN, core = NAN, outline = NAN;
+};
+
+// The errors of the fit (the fit flags' options) from `rest_pose`, and, when `verdict` is given,
+// the fit's verdict with `aligned` the alignment `rest_pose` came from.
+FitErrors FitErrorsMm(const BenchCase& c, const StretchedSimilarity& rest_pose,
+                      const ShellFitOptions& options, const AlignResult* aligned = nullptr,
+                      FitVerdict* verdict = nullptr) {
   const FitResult fit = FitSession(*c.template_mesh, rest_pose, options, nullptr).Fit(c.scan);
+  const VerdictTemplate& judged = JudgedTemplate(*c.template_mesh);
   if (verdict != nullptr) {
     CHECK(aligned != nullptr);
-    const VerdictOptions verdict_options;
-    const VerdictTemplate judged = MakeVerdictTemplate(*c.template_mesh, verdict_options);
     *verdict = JudgeFit(*c.template_mesh, judged, aligned->stretched, fit, aligned->warning,
-                        verdict_options);
+                        VerdictOptions());
   }
-  return (fit.fitted.positions - c.true_face.positions).rowwise().norm().mean() * c.mm_per_unit;
+  const Eigen::VectorXd error =
+      (fit.fitted.positions - c.true_face.positions).rowwise().norm() * c.mm_per_unit;
+  double core_sum = 0.0, outline_sum = 0.0;
+  int core = 0;
+  for (Eigen::Index i = 0; i < error.size(); ++i) {
+    (judged.core[i] ? core_sum : outline_sum) += error[i];
+    core += judged.core[i];
+  }
+  const Eigen::Index outline = error.size() - core;
+  return {error.mean(), core > 0 ? core_sum / core : NAN,
+          outline > 0 ? outline_sum / outline : NAN};
+}
+
+// `outcome`'s fit errors and penalties against the fit from the truth.
+void SetPenalty(const FitErrors& fit, const FitErrors& truth, Outcome* outcome) {
+  outcome->fit_error_mm = fit.all;
+  outcome->pose_penalty_mm = fit.all - truth.all;
+  outcome->core_penalty_mm = fit.core - truth.core;
+  outcome->outline_penalty_mm = fit.outline - truth.outline;
 }
 
 Outcome Score(const BenchCase& c, const AlignResult& result) {
@@ -590,17 +626,22 @@ void PrintPosePenalty(const std::string& set, const std::vector<Config>& configs
                "similarity ("
             << Fixed(Median(truth_errors), 3) << " mm median, "
             << Fixed(*std::max_element(truth_errors.begin(), truth_errors.end()), 3)
-            << " mm worst).\n\n| config | pose penalty median (mm) | worst (mm) | cases over 1 mm "
-               "| fit error median (mm) | worst (mm) | rotation median (deg) | worst (deg) | cases "
-               "under 2 deg | align median (s) | verdict suspect: penalty over 1 mm | verdict "
-               "suspect: the others |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+            << " mm worst). Core / outline: the penalty over the template's core (off its "
+               "openings, farthest from its outline) and over the rest of it.\n\n| config | pose "
+               "penalty median (mm) | worst (mm) | cases over 1 mm | core / outline median (mm) | "
+               "core / outline worst (mm) | fit error median (mm) | worst (mm) | rotation median "
+               "(deg) | worst (deg) | cases under 2 deg | align median (s) | verdict suspect: "
+               "penalty over 1 mm | verdict suspect: the others |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   auto print_row = [&](const std::string& name, const std::vector<Outcome>& rows) {
-    std::vector<double> penalty, error, rotation, seconds;
+    std::vector<double> penalty, core, outline, error, rotation, seconds;
     int over_1mm = 0, under_2deg = 0, flagged_bad = 0, flagged_good = 0;
     for (size_t i = 0; i < case_sets.size(); ++i) {
       if (case_sets[i] != set) continue;
       const Outcome& o = rows[i];
       penalty.push_back(o.pose_penalty_mm);
+      core.push_back(o.core_penalty_mm);
+      outline.push_back(o.outline_penalty_mm);
       error.push_back(o.fit_error_mm);
       rotation.push_back(o.rotation_deg);
       seconds.push_back(o.seconds);
@@ -610,7 +651,10 @@ void PrintPosePenalty(const std::string& set, const std::vector<Config>& configs
     }
     std::cout << "| " << name << " | " << Fixed(Median(penalty), 3) << " | "
               << Fixed(*std::max_element(penalty.begin(), penalty.end()), 3) << " | " << over_1mm
-              << " | " << Fixed(Median(error), 3) << " | "
+              << " | " << Fixed(Median(core), 3) << " / " << Fixed(Median(outline), 3) << " | "
+              << Fixed(*std::max_element(core.begin(), core.end()), 3) << " / "
+              << Fixed(*std::max_element(outline.begin(), outline.end()), 3) << " | "
+              << Fixed(Median(error), 3) << " | "
               << Fixed(*std::max_element(error.begin(), error.end()), 3) << " | "
               << Fixed(Median(rotation), 2) << " | "
               << Fixed(*std::max_element(rotation.begin(), rotation.end()), 2) << " | "
@@ -669,8 +713,9 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     case_sets.push_back(c.set);
     scan_vertices.push_back(c.scan.num_vertices());
     const bool penalty = IsPenaltySet(c.set);
-    const double truth_fit_error =
-        penalty ? FitErrorMm(c, StretchedSimilarity::FromSim3(c.truth), fit_options) : NAN;
+    const FitErrors truth_fit =
+        penalty ? FitErrorsMm(c, StretchedSimilarity::FromSim3(c.truth), fit_options) : FitErrors();
+    const double truth_fit_error = truth_fit.all;
 
     for (size_t k = 0; k < configs.size(); ++k) {
       const std::clock_t cpu_begin = std::clock();
@@ -678,9 +723,9 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
       Outcome outcome = Score(c, aligned);
       outcome.cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
       if (penalty) {
-        outcome.fit_error_mm = FitErrorMm(c, FitRestPose(aligned, stretched_rest), fit_options,
-                                          &aligned, &outcome.verdict);
-        outcome.pose_penalty_mm = outcome.fit_error_mm - truth_fit_error;
+        SetPenalty(FitErrorsMm(c, FitRestPose(aligned, stretched_rest), fit_options, &aligned,
+                               &outcome.verdict),
+                   truth_fit, &outcome);
       }
       outcomes[k].push_back(outcome);
       const Eigen::AngleAxisd error(c.truth.rotation.transpose() * aligned.scan_from_template.rotation);
@@ -693,10 +738,11 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
       if (penalty) {
         const FitVerdict& v = outcome.verdict;
         VLOG(1) << c.name << " " << configs[k].name << " verdict " << (v.ok ? "ok" : "suspect")
-                << " penalty " << outcome.pose_penalty_mm << " accepted " << v.accepted_fraction
-                << " rms " << v.rms << " core " << v.core_coverage << " asym " << v.asymmetry
-                << " drift " << v.pose_drift << " deform " << v.deformation << " drot "
-                << v.drift_rotation_deg << " dscale " << v.drift_scale
+                << " penalty " << outcome.pose_penalty_mm << " (core " << outcome.core_penalty_mm
+                << ", outline " << outcome.outline_penalty_mm << ") accepted "
+                << v.accepted_fraction << " rms " << v.rms << " core " << v.core_coverage
+                << " asym " << v.asymmetry << " drift " << v.pose_drift << " deform "
+                << v.deformation << " drot " << v.drift_rotation_deg << " dscale " << v.drift_scale
                 << (v.reasons.empty() ? std::string() : " | " + v.reasons.front());
       }
     }
@@ -707,9 +753,9 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     reference.back().cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
     if (penalty) {
       Outcome& o = reference.back();
-      o.fit_error_mm = FitErrorMm(c, FitRestPose(true_face_alone, stretched_rest), fit_options,
-                                  &true_face_alone, &o.verdict);
-      o.pose_penalty_mm = o.fit_error_mm - truth_fit_error;
+      SetPenalty(FitErrorsMm(c, FitRestPose(true_face_alone, stretched_rest), fit_options,
+                             &true_face_alone, &o.verdict),
+                 truth_fit, &o);
     }
     if (FLAGS_bench_align_identifiability && (c.set == "synth_identity" || c.set == "simpop")) {
       identifiability.push_back(Identifiability(c, true_face_alone));

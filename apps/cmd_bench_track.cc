@@ -151,6 +151,21 @@ class CaptureCorrespondence {
 
 // bench-track --bench_track_capture: tracks the capture's frames, then fits each from scratch,
 // both scored by CaptureCorrespondence against the first frame's fit.
+// How the frames after the first are tracked, as the flags that set it.
+std::string TrackedFlags(const TrackOptions& options) {
+  const ScheduleOptions& schedule = options.next.schedule;
+  char text[256];
+  std::snprintf(text, sizeof(text),
+                "--track_stages=%d, --track_iterations=%d, --track_iteration_taper=%g, "
+                "--track_stiffness_ratio=%g, --track_rigid_iterations=%d, --track_reanchor=%s, "
+                "--track_predict=%s, normal test %g degrees",
+                schedule.stages, schedule.iterations_per_stage, schedule.iteration_taper,
+                schedule.ks_start / schedule.ks_end, options.rigid_iterations,
+                options.reanchor ? "true" : "false", options.predict ? "true" : "false",
+                options.next.max_normal_angle_deg);
+  return text;
+}
+
 void BenchCapture(const std::string& template_path, const TrackOptions& options,
                   const ScanFitOptions& alone_options, const fs::path& work) {
   const std::vector<std::string> frames =
@@ -178,17 +193,13 @@ void BenchCapture(const std::string& template_path, const TrackOptions& options,
   const CaptureCorrespondence correspondence(meshes[0], tracked[0]);
   std::printf(
       "\nfacefit bench-track: the capture %s (%zu frames of %d vertices, one topology), "
-      "%d-vertex template; tracked (--track_iterations=%d, --track_rigid_iterations=%d, "
-      "--track_reanchor=%s, --track_predict=%s, normal test %g degrees) against a fit of every "
-      "frame from scratch. Correspondence error: "
+      "%d-vertex template; tracked (%s) against a fit of every frame from scratch. "
+      "Correspondence error: "
       "how far a tracked vertex lies from where its barycentric point on the first frame moved, "
       "over the %d template vertices on the first frame's surface; surface: their mean distance "
       "to the frame. Scan units.\n\n",
       FLAGS_bench_track_capture.c_str(), frames.size(), meshes[0].num_vertices(),
-      template_mesh.num_vertices(), options.next.schedule.iterations_per_stage,
-      options.rigid_iterations, options.reanchor ? "true" : "false",
-      options.predict ? "true" : "false", options.next.max_normal_angle_deg,
-      correspondence.measured());
+      template_mesh.num_vertices(), TrackedFlags(options).c_str(), correspondence.measured());
   std::printf(
       "| frame | tracked: correspondence mean | median | p90 | surface | from scratch: "
       "correspondence mean | median | p90 | surface | from scratch verdict |\n"
@@ -295,16 +306,13 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
   std::printf(
       "facefit bench-track: %zu frames of %s, --expression=%s "
       "--head_motion_deg=%g --seed=%llu, %d-vertex template; tracked "
-      "(--track_iterations=%d, --track_rigid_iterations=%d, --track_reanchor=%s, "
-      "--track_predict=%s, normal test %g degrees, --track_velocity_weight=%g, "
-      "--track_acceleration_weight=%g%s) against a fit of every frame "
+      "(%s, --track_velocity_weight=%g, --track_acceleration_weight=%g%s) against a fit of "
+      "every frame "
       "from scratch (its own alignment, full schedule)\n\n",
       frames.size(), source.c_str(), FLAGS_bench_track_expression.c_str(),
       FLAGS_bench_track_head_motion_deg, static_cast<unsigned long long>(FLAGS_bench_track_seed),
-      template_mesh.num_vertices(), options.next.schedule.iterations_per_stage,
-      options.rigid_iterations, options.reanchor ? "true" : "false",
-      options.predict ? "true" : "false", options.next.max_normal_angle_deg,
-      options.velocity_weight, options.acceleration_weight,
+      template_mesh.num_vertices(), TrackedFlags(options).c_str(), options.velocity_weight,
+      options.acceleration_weight,
       FLAGS_bench_track_landmarks
           ? (", " + std::to_string(options.template_landmarks.size()) +
              " landmarks beside every frame, noise " +

@@ -13,7 +13,21 @@
 
 DEFINE_int32(track_iterations, 5,
              "Shell iterations of every frame after the first, from the previous frame's fit, "
-             "at the schedule's last stiffness (--ks_end, --kb_end, --kc); >= 1.");
+             "in each of its --track_stages stages on average (--track_iteration_taper); >= 1.");
+DEFINE_double(track_iteration_taper, 0.0,
+              "Frames after the first: moves iterations from their softer stages to the stiffer "
+              "ones as --iteration_taper does for a fit, in [0, 1). 0: --track_iterations in "
+              "every stage.");
+DEFINE_int32(track_stages, 1,
+             "Stages of the shell fit of every frame after the first, in [1, 100]: from "
+             "--track_stiffness_ratio times the schedule's last stiffness (--ks_end, --kb_end) "
+             "down to it, geometrically, --track_iterations each. 1: one stage at the last "
+             "stiffness.");
+DEFINE_double(track_stiffness_ratio, 4.0,
+              "With --track_stages > 1: the first stage's ks and kb over the last stage's, in "
+              "[1, 1000]. The stages share one factor and all but one take conjugate-gradient "
+              "steps on it (--fit_factor_reuse_cg_steps), so a ratio much above 8 solves them "
+              "less exactly.");
 DEFINE_int32(track_rigid_iterations, 10,
              "ICP iterations of the rigid update that moves the previous fit onto each new frame "
              "before its shell iterations (>= 0; 0: none).");
@@ -62,6 +76,18 @@ TrackOptions TrackOptionsFromFlags() {
   if (FLAGS_track_iterations < 1) {
     ThrowExpected("--track_iterations", ">= 1", std::to_string(FLAGS_track_iterations));
   }
+  if (!(FLAGS_track_stages >= 1 && FLAGS_track_stages <= 100)) {
+    ThrowExpected("--track_stages", "a number of stages in [1, 100]",
+                  std::to_string(FLAGS_track_stages));
+  }
+  if (!(FLAGS_track_stiffness_ratio >= 1.0 && FLAGS_track_stiffness_ratio <= 1000.0)) {
+    ThrowExpected("--track_stiffness_ratio", "a ratio in [1, 1000]",
+                  std::to_string(FLAGS_track_stiffness_ratio));
+  }
+  if (!(FLAGS_track_iteration_taper >= 0.0 && FLAGS_track_iteration_taper < 1.0)) {
+    ThrowExpected("--track_iteration_taper", "a value in [0, 1)",
+                  std::to_string(FLAGS_track_iteration_taper));
+  }
   if (FLAGS_track_rigid_iterations < 0) {
     ThrowExpected("--track_rigid_iterations", ">= 0", std::to_string(FLAGS_track_rigid_iterations));
   }
@@ -80,12 +106,19 @@ TrackOptions TrackOptionsFromFlags() {
   // the template under the frame's similarity, the pose a frame record keeps, so a resumed run
   // has the same rest shapes and frame 0's fit and the frames after it pull towards one shape.
   options.next = options.first.fit;
-  options.next.schedule.ks_start = options.next.schedule.ks_end;
-  options.next.schedule.kb_start = options.next.schedule.kb_end;
-  options.next.schedule.stages = 1;
-  options.next.schedule.iterations_per_stage = FLAGS_track_iterations;
-  // One stiffness for every frame: the factor follows the pairs by exact low-rank updates.
-  options.next.factor_reuse.max_ratio = 1.0;
+  // A short annealing per frame: a stiffer first stage moves a region (the lips, the chin) with
+  // its surroundings before the last stage fits its detail (README, "Tracking 4D sequences").
+  const double ratio = FLAGS_track_stages > 1 ? FLAGS_track_stiffness_ratio : 1.0;
+  ScheduleOptions& schedule = options.next.schedule;
+  schedule.ks_start = ratio * schedule.ks_end;
+  schedule.kb_start = ratio * schedule.kb_end;
+  schedule.stages = FLAGS_track_stages;
+  schedule.iterations_per_stage = FLAGS_track_iterations;
+  schedule.iteration_taper = FLAGS_track_iteration_taper;
+  // One factor for every frame, of the stiffness it was first made at (the first stage's on a
+  // fresh system; the last's on the template's, which frame 0's fit leaves there): it follows
+  // the pairs by exact low-rank updates, and the other stages precondition CG steps with it.
+  options.next.factor_reuse.max_ratio = ratio;
   if (FLAGS_track_normal_angle_deg != 0.0) {
     if (!(FLAGS_track_normal_angle_deg > 0.0 && FLAGS_track_normal_angle_deg <= 180.0)) {
       ThrowExpected("--track_normal_angle_deg", "0 or an angle in (0, 180] degrees",

@@ -55,6 +55,14 @@ struct TrackState {
   Points shape, previous_shape;
   std::shared_ptr<ShellSystem> system;  // The template's (null: the next session builds it).
   std::shared_ptr<ShellSystem> anchor_system;  // The anchor's, as a rest shape (null: as above).
+
+  // Whether there are two fits, so a frame-to-frame motion to go on with.
+  bool HasMotion() const { return previous_shape.rows() == shape.rows(); }
+  // The last face moved on by `fraction` of the last frame-to-frame motion (1: the
+  // constant-velocity prediction), in the template's frame; the last face while there is no motion.
+  Points Extrapolated(double fraction) const {
+    return HasMotion() ? Points(shape + fraction * (shape - previous_shape)) : shape;
+  }
 };
 
 // Records the frame just fitted as what the next one starts from.
@@ -155,10 +163,7 @@ ShellFitOptions FrameFitOptions(const TrackOptions& options, const TrackState& s
   next.landmark_weights.clear();
   const double weight = options.velocity_weight + options.acceleration_weight;
   if (weight > 0.0) {
-    Points predicted = state.shape;
-    if (state.previous_shape.rows() == state.shape.rows()) {
-      predicted += options.acceleration_weight / weight * (state.shape - state.previous_shape);
-    }
+    const Points predicted = state.Extrapolated(options.acceleration_weight / weight);
     next.landmark_vertices.resize(predicted.rows());
     std::iota(next.landmark_vertices.begin(), next.landmark_vertices.end(), 0);
     next.landmark_positions = pose.Apply(predicted);
@@ -430,7 +435,7 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
         fit_system = &rest_system;
         // The starts that compete by their misfit on the frame: the previous fit (rigidly
         // moved), its prediction from the last two fits, the first frame's fit (re-anchoring).
-        const bool predicts = options.predict && state.previous_shape.rows() == state.shape.rows();
+        const bool predicts = options.predict && state.HasMotion();
         std::string start = "previous fit, rigidly moved";
         if (options.reanchor || predicts) {
           const FitSession probe(rest_mesh, pose, options.next, rest_system);  // Pairs only.
@@ -439,7 +444,7 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
           const double tau = 3.0 * state.rms;
           double best = StartMisfit(probe, index, rest, initial, tau);
           if (predicts) {
-            Points predicted = pose.Apply(2.0 * state.shape - state.previous_shape);
+            Points predicted = pose.Apply(state.Extrapolated(1.0));
             const double misfit = StartMisfit(probe, index, rest, predicted, tau);
             if (misfit < best) {
               best = misfit;
@@ -485,7 +490,10 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
             {"rigid_seconds", rigid_seconds},
             {"rigid_rotation_deg", turn.angle() * 180.0 / M_PI},
             {"rigid_translation", motion.translation.norm()},
+            {"shell_stages", options.next.schedule.stages},
             {"shell_iterations", options.next.schedule.iterations_per_stage},
+            {"iteration_taper", options.next.schedule.iteration_taper},
+            {"stiffness_ratio", options.next.schedule.ks_start / options.next.schedule.ks_end},
             {"velocity_weight", options.velocity_weight},
             {"acceleration_weight", options.acceleration_weight}};
         if (tracked_failure.empty()) {

@@ -167,6 +167,47 @@ TEST(TrackCli, APredictedStartFollowsAnOpeningJawCloserThanThePreviousFit) {
       << "previous " << mean_error[0] << ", predicted " << mean_error[1];
 }
 
+// A jaw that opens and closes again: a frame fitted in one stage at the last stiffness leaves the
+// lips and chin where closest points hold them, and a stiffer first stage moves them with their
+// surroundings first. Same preset otherwise, about as many iterations a frame (15 in one stage,
+// 8 in each of two). Measured: 4.11 mm mean over frames 1-9 in one stage, 3.20 in two.
+TEST(TrackCli, AStifferFirstStageInEveryFrameFollowsTheJawCloser) {
+  const int frames = 10;
+  const std::string dir = MakeSequence("track_stages", frames, "jaw_open:0:1:0");
+  const std::string preset =
+      "--track_reanchor --track_rest_on_first_fit --track_predict --track_normal_angle_deg=45 ";
+  double mean_error[2] = {0.0, 0.0};
+  for (const int stages : {1, 2}) {
+    const std::string out = dir + "/stages_" + std::to_string(stages);
+    const Outcome run =
+        RunFacefit(Track(dir, out,
+                         preset + (stages == 1 ? "--track_iterations=15"
+                                               : "--track_stages=2 --track_iterations=8 "
+                                                 "--track_stiffness_ratio=4")));
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    for (int k = 1; k < frames; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "frame_%05d", k);
+      mean_error[stages - 1] += MeanError(ReadMesh(out + "/" + name + ".obj"),
+                                          ReadMesh(dir + "/seq/" + name + "/ground_truth.ply")) /
+                                (frames - 1);
+    }
+    const nlohmann::json metrics = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
+    const nlohmann::json& temporal = metrics.at("frames").at(3).at("temporal");
+    EXPECT_EQ(temporal.at("shell_stages"), stages);
+    EXPECT_EQ(temporal.at("stiffness_ratio"), stages == 1 ? 1.0 : 4.0);
+  }
+  EXPECT_LT(mean_error[1], mean_error[0] - 0.4)
+      << "one stage " << mean_error[0] << ", two " << mean_error[1];
+  const Outcome no_stages = RunFacefit(Track(dir, dir + "/x", "--track_stages=0"));
+  EXPECT_EQ(no_stages.exit_code, 2);
+  EXPECT_NE(no_stages.output.find("--track_stages"), std::string::npos) << no_stages.output;
+  EXPECT_EQ(RunFacefit(Track(dir, dir + "/x", "--track_iteration_taper=1")).exit_code, 2);
+  EXPECT_EQ(
+      RunFacefit(Track(dir, dir + "/x", "--track_stages=2 --track_stiffness_ratio=0.5")).exit_code,
+      2);
+}
+
 TEST(TrackCli, UnreadableAndMixedUnitFramesAreSkippedAndReported) {
   const std::string dir = MakeSequence("track_bad", 4);
   // Frame 1 corrupt, frame 2 in metres among millimetres.
