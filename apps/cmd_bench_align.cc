@@ -39,7 +39,6 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -199,16 +198,6 @@ struct Outcome {
   FitVerdict verdict;  // Of the fit from this pose (head cases).
 };
 
-// The verdict's view of a case's template (its core and mirror pairs), made once per template.
-const VerdictTemplate& JudgedTemplate(const Mesh& template_mesh) {
-  static std::map<const Mesh*, VerdictTemplate> judged;
-  auto it = judged.find(&template_mesh);
-  if (it == judged.end()) {
-    it = judged.emplace(&template_mesh, MakeVerdictTemplate(template_mesh, VerdictOptions())).first;
-  }
-  return it->second;
-}
-
 // Mean vertex error (mm) of a fit against the true face: over every template vertex, over the
 // template's core (VerdictTemplate::core: off its openings, farthest from its outline) and over
 // the rest, the outline (on the ICT template: neck, ears, temples, the forehead's top), where the
@@ -217,13 +206,13 @@ struct FitErrors {
   double all = NAN, core = NAN, outline = NAN;
 };
 
-// The errors of the fit (the fit flags' options) from `rest_pose`, and, when `verdict` is given,
-// the fit's verdict with `aligned` the alignment `rest_pose` came from.
-FitErrors FitErrorsMm(const BenchCase& c, const StretchedSimilarity& rest_pose,
-                      const ShellFitOptions& options, const AlignResult* aligned = nullptr,
-                      FitVerdict* verdict = nullptr) {
+// The errors of the fit (the fit flags' options) from `rest_pose`, split by `judged` (the case's
+// template as the verdict sees it), and, when `verdict` is given, the fit's verdict with
+// `aligned` the alignment `rest_pose` came from.
+FitErrors FitErrorsMm(const BenchCase& c, const VerdictTemplate& judged,
+                      const StretchedSimilarity& rest_pose, const ShellFitOptions& options,
+                      const AlignResult* aligned = nullptr, FitVerdict* verdict = nullptr) {
   const FitResult fit = FitSession(*c.template_mesh, rest_pose, options, nullptr).Fit(c.scan);
-  const VerdictTemplate& judged = JudgedTemplate(*c.template_mesh);
   if (verdict != nullptr) {
     CHECK(aligned != nullptr);
     *verdict = JudgeFit(*c.template_mesh, judged, aligned->stretched, fit, aligned->warning,
@@ -713,8 +702,13 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     case_sets.push_back(c.set);
     scan_vertices.push_back(c.scan.num_vertices());
     const bool penalty = IsPenaltySet(c.set);
+    // The template's core and mirror pairs (~45 ms on the ICT template, beside its fits of about a
+    // second each, untimed).
+    const VerdictTemplate judged =
+        penalty ? MakeVerdictTemplate(*c.template_mesh, VerdictOptions()) : VerdictTemplate();
     const FitErrors truth_fit =
-        penalty ? FitErrorsMm(c, StretchedSimilarity::FromSim3(c.truth), fit_options) : FitErrors();
+        penalty ? FitErrorsMm(c, judged, StretchedSimilarity::FromSim3(c.truth), fit_options)
+                : FitErrors();
     const double truth_fit_error = truth_fit.all;
 
     for (size_t k = 0; k < configs.size(); ++k) {
@@ -723,8 +717,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
       Outcome outcome = Score(c, aligned);
       outcome.cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
       if (penalty) {
-        SetPenalty(FitErrorsMm(c, FitRestPose(aligned, stretched_rest), fit_options, &aligned,
-                               &outcome.verdict),
+        SetPenalty(FitErrorsMm(c, judged, FitRestPose(aligned, stretched_rest), fit_options,
+                               &aligned, &outcome.verdict),
                    truth_fit, &outcome);
       }
       outcomes[k].push_back(outcome);
@@ -753,7 +747,7 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     reference.back().cpu_seconds = static_cast<double>(std::clock() - cpu_begin) / CLOCKS_PER_SEC;
     if (penalty) {
       Outcome& o = reference.back();
-      SetPenalty(FitErrorsMm(c, FitRestPose(true_face_alone, stretched_rest), fit_options,
+      SetPenalty(FitErrorsMm(c, judged, FitRestPose(true_face_alone, stretched_rest), fit_options,
                              &true_face_alone, &o.verdict),
                  truth_fit, &o);
     }

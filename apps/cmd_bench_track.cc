@@ -39,6 +39,10 @@ DEFINE_string(bench_track_expression, "jaw_open:0:1,smile_left:0:0.8",
               "The sequence's expression ramps (synth-sequence --expression).");
 DEFINE_double(bench_track_head_motion_deg, 5.0,
               "The head's motion over the sequence (synth-sequence --head_motion_deg), degrees.");
+DEFINE_double(bench_track_pixel_mm, 0.7,
+              "The scanner's pixel footprint, mm in (0, 100] (synth-sequence --scanner_pixel_mm): "
+              "0.7 scans a whole head at 80-85k points a frame and the synthetic face at 72-77k, "
+              "1.15 at about 30k.");
 DEFINE_uint64(bench_track_seed, 5, "The sequence's identity and noise (synth-sequence --seed).");
 DEFINE_bool(bench_track_from_scratch, true,
             "Also fit every frame from scratch, the baseline (false: tracking only, quicker).");
@@ -149,23 +153,25 @@ class CaptureCorrespondence {
   std::vector<int> measured_;
 };
 
-// bench-track --bench_track_capture: tracks the capture's frames, then fits each from scratch,
-// both scored by CaptureCorrespondence against the first frame's fit.
 // How the frames after the first are tracked, as the flags that set it.
 std::string TrackedFlags(const TrackOptions& options) {
   const ScheduleOptions& schedule = options.next.schedule;
-  char text[256];
+  char text[512];
   std::snprintf(text, sizeof(text),
                 "--track_stages=%d, --track_iterations=%d, --track_iteration_taper=%g, "
-                "--track_stiffness_ratio=%g, --track_rigid_iterations=%d, --track_reanchor=%s, "
-                "--track_predict=%s, normal test %g degrees",
+                "--track_stiffness_ratio=%g, --track_factor_updates=%s, "
+                "--track_rigid_iterations=%d, --track_reanchor=%s, --track_predict=%s, normal "
+                "test %g degrees",
                 schedule.stages, schedule.iterations_per_stage, schedule.iteration_taper,
-                schedule.ks_start / schedule.ks_end, options.rigid_iterations,
+                schedule.ks_start / schedule.ks_end,
+                options.next.factor_reuse.update_own ? "true" : "false", options.rigid_iterations,
                 options.reanchor ? "true" : "false", options.predict ? "true" : "false",
                 options.next.max_normal_angle_deg);
   return text;
 }
 
+// bench-track --bench_track_capture: tracks the capture's frames, then fits each from scratch,
+// both scored by CaptureCorrespondence against the first frame's fit.
 void BenchCapture(const std::string& template_path, const TrackOptions& options,
                   const ScanFitOptions& alone_options, const fs::path& work) {
   const std::vector<std::string> frames =
@@ -227,6 +233,10 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
   if (FLAGS_bench_track_frames < 2) {
     ThrowExpected("--bench_track_frames", ">= 2", std::to_string(FLAGS_bench_track_frames));
   }
+  if (!(FLAGS_bench_track_pixel_mm > 0.0 && FLAGS_bench_track_pixel_mm <= 100.0)) {
+    ThrowExpected("--bench_track_pixel_mm", "a size in (0, 100] mm",
+                  std::to_string(FLAGS_bench_track_pixel_mm));
+  }
   TrackOptions options = TrackOptionsFromFlags();
   ScanFitOptions alone_options = options.first;
   alone_options.print = false;
@@ -256,9 +266,11 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
     const HeadModel model = ReadHeadModel(FLAGS_bench_track_head_model);
     const ExpressionRamps ramps = ParseExpressionRamps(
         FLAGS_bench_track_expression, "--bench_track_expression", &model.expression_names);
+    HeadCaseOptions head_options;
+    head_options.pixel_size_mm = FLAGS_bench_track_pixel_mm;
     WriteHeadSequence((work / "seq").string(), model, ReadMesh(template_path), ramps,
                       FLAGS_bench_track_frames, 25.0, FLAGS_bench_track_head_motion_deg,
-                      FLAGS_bench_track_seed);
+                      FLAGS_bench_track_seed, head_options);
     source = "a head of " + FLAGS_bench_track_head_model;
   } else {
     const std::string resolution = "--resolution=" + std::to_string(FLAGS_bench_track_resolution);
@@ -267,6 +279,7 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
               "--num_frames=" + std::to_string(FLAGS_bench_track_frames),
               "--expression=" + FLAGS_bench_track_expression,
               "--head_motion_deg=" + std::to_string(FLAGS_bench_track_head_motion_deg),
+              "--scanner_pixel_mm=" + std::to_string(FLAGS_bench_track_pixel_mm),
               "--out_dir=" + (work / "seq").string()}},
             1, (work / "runs.log").string());
     source = "synth-sequence";
@@ -305,14 +318,14 @@ int RunBenchTrack(const std::vector<std::string>& positional) {
 
   std::printf(
       "facefit bench-track: %zu frames of %s, --expression=%s "
-      "--head_motion_deg=%g --seed=%llu, %d-vertex template; tracked "
+      "--head_motion_deg=%g --seed=%llu --pixel_mm=%g, %d-vertex template; tracked "
       "(%s, --track_velocity_weight=%g, --track_acceleration_weight=%g%s) against a fit of "
       "every frame "
       "from scratch (its own alignment, full schedule)\n\n",
       frames.size(), source.c_str(), FLAGS_bench_track_expression.c_str(),
       FLAGS_bench_track_head_motion_deg, static_cast<unsigned long long>(FLAGS_bench_track_seed),
-      template_mesh.num_vertices(), TrackedFlags(options).c_str(), options.velocity_weight,
-      options.acceleration_weight,
+      FLAGS_bench_track_pixel_mm, template_mesh.num_vertices(), TrackedFlags(options).c_str(),
+      options.velocity_weight, options.acceleration_weight,
       FLAGS_bench_track_landmarks
           ? (", " + std::to_string(options.template_landmarks.size()) +
              " landmarks beside every frame, noise " +

@@ -28,6 +28,11 @@ DEFINE_double(track_stiffness_ratio, 4.0,
               "[1, 1000]. The stages share one factor and all but one take conjugate-gradient "
               "steps on it (--fit_factor_reuse_cg_steps), so a ratio much above 8 solves them "
               "less exactly.");
+DEFINE_bool(track_factor_updates, true,
+            "Frames after the first: follow each frame's pairs by exact low-rank updates of the "
+            "shell factor the frames share (true), or keep that factor as first made and take "
+            "--fit_factor_reuse_cg_steps conjugate-gradient steps on it in every stage (false: "
+            "about 90 ms less a whole-head frame of the ICT template, a little less exact).");
 DEFINE_int32(track_rigid_iterations, 10,
              "ICP iterations of the rigid update that moves the previous fit onto each new frame "
              "before its shell iterations (>= 0; 0: none).");
@@ -117,8 +122,10 @@ TrackOptions TrackOptionsFromFlags() {
   schedule.iteration_taper = FLAGS_track_iteration_taper;
   // One factor for every frame, of the stiffness it was first made at (the first stage's on a
   // fresh system; the last's on the template's, which frame 0's fit leaves there): it follows
-  // the pairs by exact low-rank updates, and the other stages precondition CG steps with it.
+  // the pairs by exact low-rank updates (--track_factor_updates), and the other stages
+  // precondition CG steps with it.
   options.next.factor_reuse.max_ratio = ratio;
+  options.next.factor_reuse.update_own = FLAGS_track_factor_updates;
   if (FLAGS_track_normal_angle_deg != 0.0) {
     if (!(FLAGS_track_normal_angle_deg > 0.0 && FLAGS_track_normal_angle_deg <= 180.0)) {
       ThrowExpected("--track_normal_angle_deg", "0 or an angle in (0, 180] degrees",

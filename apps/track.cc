@@ -81,10 +81,16 @@ void Advance(const Sim3& pose, const Mesh& fitted, double diagonal, double rms, 
 }
 
 // The closest-point misfit of `positions` on the frame, robust to what the scan lacks: the sum
-// over vertices of min(d^2, tau^2), a rejected pair counting tau^2.
+// over a sample of about kMisfitSample vertices (every vertex of a smaller template) of
+// min(d^2, tau^2), a rejected pair counting tau^2. The sample only ranks starts: on the seed
+// table's whole heads (README, "Per-frame stages") every third vertex of the ICT template
+// picked the start all vertices did on every frame, at 3 ms against 8 a start on 30k points
+// (every ninth, 1.3 ms, did too, but picked others on the 2k-vertex synthetic face).
+constexpr int kMisfitSample = 3000;
 double StartMisfit(const FitSession& session, const SurfaceIndex& index, const Points& rest,
                    const Points& positions, double tau) {
-  const Pairs pairs = session.FindPairs(index, positions - rest);
+  const int stride = std::max(1, static_cast<int>(positions.rows()) / kMisfitSample);
+  const Pairs pairs = session.FindPairs(index, positions - rest, nullptr, stride);
   double misfit = 0.0;
   for (int i = 0; i < pairs.size(); ++i) {
     misfit += pairs.weight(i) > 0.0 ? std::min(pairs.distance(i) * pairs.distance(i), tau * tau)
@@ -494,6 +500,7 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
             {"shell_iterations", options.next.schedule.iterations_per_stage},
             {"iteration_taper", options.next.schedule.iteration_taper},
             {"stiffness_ratio", options.next.schedule.ks_start / options.next.schedule.ks_end},
+            {"factor_updates", options.next.factor_reuse.update_own},
             {"velocity_weight", options.velocity_weight},
             {"acceleration_weight", options.acceleration_weight}};
         if (tracked_failure.empty()) {

@@ -26,8 +26,9 @@
 #                 100k-point scans, 1 and 2 at a time; throughput, overhead, memory per job.
 #   8. tracking   `facefit bench-track`: a 50-frame synthetic sequence (jaw 0 -> 1 -> 0, smiling)
 #                 tracked with configs/tracking.flags against a fit of every frame from scratch;
-#                 with ../shared, 50 frames of a whole head (ict-head) on the ICT template and
-#                 the real 4-frame capture of spacetime-faces (correspondence error).
+#                 with ../shared, 50 frames of a whole head (ict-head) on the ICT template (83k
+#                 points a frame; and at 30k with configs/tracking-fast.flags) and the real
+#                 4-frame capture of spacetime-faces (correspondence error).
 # 13-15 minutes on the 2-core reference machine (shared with other jobs). Needs python3 (standard
 # library only) for the tables and the power-law fits.
 #
@@ -152,8 +153,14 @@ if [[ -d "$data_dir/ict-head" && -d "$data_dir/ict-face" ]]; then
     --bench_track_template="$data_dir/ict-face/neutral.obj" --bench_track_frames=50 \
     --bench_track_expression=jawOpen:0:1:0,mouthSmile_L:0:0.8:0 --bench_track_from_scratch=false \
     --flagfile=configs/tracking.flags
+  # ... the same head at 30k points a frame (issue 17's speed goal) with the fast preset.
+  run track_head_fast bench-track --bench_track_head_model="$data_dir/ict-head" \
+    --bench_track_template="$data_dir/ict-face/neutral.obj" --bench_track_frames=50 \
+    --bench_track_expression=jawOpen:0:1:0,mouthSmile_L:0:0.8:0 --bench_track_from_scratch=false \
+    --bench_track_pixel_mm=1.15 --flagfile=configs/tracking-fast.flags
 else
   echo "whole-head sequence: skipped, $data_dir/ict-head is absent" > "$work/track_head.out"
+  cp "$work/track_head.out" "$work/track_head_fast.out"
 fi
 # ... and the real capture of spacetime-faces: neutral fitted, the three expressions tracked.
 if [[ -d "$data_dir/spacetime-faces" && -d "$data_dir/ict-face" ]]; then
@@ -483,7 +490,7 @@ if sections_all:
     emit("## 8. Tracking (`facefit track`)")
     emit()
     # The per-frame progress lines of the tracked run stay in the log; the tables are the report.
-    for name in ("track.out", "track_head.out", "track_capture.out"):
+    for name in ("track.out", "track_head.out", "track_head_fast.out", "track_capture.out"):
         parts = text(name).split("facefit bench-track:", 1)
         emit("facefit bench-track:" + parts[1] if len(parts) == 2 else parts[0])
         emit()

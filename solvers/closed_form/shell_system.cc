@@ -491,8 +491,8 @@ bool ShellSystem::KeepsFactor(double ks, double kb, double kc, const FactorReuse
   };
   const bool ahead_of_these = impl_->ahead != nullptr && impl_->ahead->Of(ks, kb, kc);
   return options_.linear_solver == ShellLinearSolver::kCholmodSupernodal &&
-         impl_->factor_ks >= 0.0 && !impl_->FactorOf(ks, kb, kc) && !ahead_of_these &&
-         within(impl_->factor_ks, ks) && within(impl_->factor_kb, kb) &&
+         impl_->factor_ks >= 0.0 && !(reuse.update_own && impl_->FactorOf(ks, kb, kc)) &&
+         !ahead_of_these && within(impl_->factor_ks, ks) && within(impl_->factor_kb, kb) &&
          within(impl_->factor_kc, kc);
 }
 

@@ -164,6 +164,11 @@ struct FactorReuse {
   // step per iteration fitted bench-fit's sets from facefit's own pose as well as two or three
   // (README, "Kept factors"), and each step costs a multiply by K and a solve with the factor.
   int cg_steps = 1;
+  // With the factor's own coefficients and other weights: true follows the weights exactly
+  // (Factorize(): low-rank updates, or a refactorisation past max_update_rank); false keeps the
+  // factor for CG steps as with other coefficients. Default true. Tracking's frames change a few
+  // hundred weights each (~0.3 ms an update on the ICT template), so a stale factor costs less.
+  bool update_own = true;
 
   // Throws InputError naming the field when a value is out of range.
   void Check() const;

@@ -176,29 +176,44 @@ TEST(TrackCli, AStifferFirstStageInEveryFrameFollowsTheJawCloser) {
   const std::string dir = MakeSequence("track_stages", frames, "jaw_open:0:1:0");
   const std::string preset =
       "--track_reanchor --track_rest_on_first_fit --track_predict --track_normal_angle_deg=45 ";
-  double mean_error[2] = {0.0, 0.0};
-  for (const int stages : {1, 2}) {
-    const std::string out = dir + "/stages_" + std::to_string(stages);
-    const Outcome run =
-        RunFacefit(Track(dir, out,
-                         preset + (stages == 1 ? "--track_iterations=15"
-                                               : "--track_stages=2 --track_iterations=8 "
-                                                 "--track_stiffness_ratio=4")));
+  const std::string two_stages = "--track_stages=2 --track_iterations=8 --track_stiffness_ratio=4";
+  // One stage; two; configs/tracking-fast.flags (4 + 2 iterations on the factor as first made,
+  // without updates).
+  const std::string runs[3] = {
+      "--track_iterations=15", two_stages,
+      "--flagfile=" + testing::SourceDir() + "/configs/tracking-fast.flags"};
+  double mean_error[3] = {0.0, 0.0, 0.0};
+  double update_seconds[3] = {0.0, 0.0, 0.0};
+  for (int r = 0; r < 3; ++r) {
+    const std::string out = dir + "/run_" + std::to_string(r);
+    const Outcome run = RunFacefit(Track(dir, out, preset + runs[r]));
     ASSERT_EQ(run.exit_code, 0) << run.output;
     for (int k = 1; k < frames; ++k) {
       char name[32];
       std::snprintf(name, sizeof(name), "frame_%05d", k);
-      mean_error[stages - 1] += MeanError(ReadMesh(out + "/" + name + ".obj"),
-                                          ReadMesh(dir + "/seq/" + name + "/ground_truth.ply")) /
-                                (frames - 1);
+      mean_error[r] += MeanError(ReadMesh(out + "/" + name + ".obj"),
+                                 ReadMesh(dir + "/seq/" + name + "/ground_truth.ply")) /
+                       (frames - 1);
     }
     const nlohmann::json metrics = nlohmann::json::parse(testing::ReadFile(out + "/metrics.json"));
     const nlohmann::json& temporal = metrics.at("frames").at(3).at("temporal");
-    EXPECT_EQ(temporal.at("shell_stages"), stages);
-    EXPECT_EQ(temporal.at("stiffness_ratio"), stages == 1 ? 1.0 : 4.0);
+    EXPECT_EQ(temporal.at("shell_stages"), r == 0 ? 1 : 2);
+    EXPECT_EQ(temporal.at("stiffness_ratio"), r == 0 ? 1.0 : 4.0);
+    EXPECT_EQ(temporal.at("shell_iterations"), r == 0 ? 15 : r == 1 ? 8 : 3);
+    EXPECT_EQ(temporal.at("factor_updates"), r != 2);
+    // Frame 1 makes the tracked frames' factor; the frames after it update it or not.
+    for (int k = 2; k < frames; ++k) {
+      update_seconds[r] += metrics.at("frames").at(k).at("update_seconds").get<double>();
+    }
   }
   EXPECT_LT(mean_error[1], mean_error[0] - 0.4)
       << "one stage " << mean_error[0] << ", two " << mean_error[1];
+  EXPECT_GT(update_seconds[1], 0.0);
+  EXPECT_EQ(update_seconds[2], 0.0);
+  // With 6 iterations a frame against 15, the fast preset still follows the jaw closer than one
+  // stage (measured: 3.668 against 4.110 mm; two stages of 8, 3.202).
+  EXPECT_LT(mean_error[2], mean_error[0] - 0.2)
+      << "one stage of 15 " << mean_error[0] << ", fast " << mean_error[2];
   const Outcome no_stages = RunFacefit(Track(dir, dir + "/x", "--track_stages=0"));
   EXPECT_EQ(no_stages.exit_code, 2);
   EXPECT_NE(no_stages.output.find("--track_stages"), std::string::npos) << no_stages.output;

@@ -94,6 +94,14 @@ TEST(MakeHeadCase, TruthIsTheTemplatePrefixOnTheScan) {
   Mesh larger = testing::SmallFaceTemplate();
   larger.positions = Points::Zero(testing::SmallFaceTemplate().num_vertices() + 1, 3);
   EXPECT_INPUT_ERROR(MakeHeadCase(model, larger, 3, options), "prefix");
+  // A pixel twice as wide sees the same head with about a quarter of the points.
+  options.pixel_size_mm = 2.0 * HeadCaseOptions().pixel_size_mm;
+  const double ratio = static_cast<double>(MakeHeadCase(model, template_mesh, 3, options)
+                                               .scan_case.scan.num_vertices()) /
+                       a.scan_case.scan.num_vertices();
+  EXPECT_NEAR(ratio, 0.25, 0.05);
+  options.pixel_size_mm = 0.0;
+  EXPECT_INPUT_ERROR(MakeHeadCase(model, template_mesh, 3, options), "pixel_size_mm");
 }
 
 // One person over the frames: the truth follows the ramp (the expression's offset, scaled like

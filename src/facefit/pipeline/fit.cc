@@ -171,7 +171,8 @@ FitResult FitSession::Fit(const Mesh& scan, const Points* initial_positions) {
 }
 
 Pairs FitSession::FindPairs(const SurfaceIndex& scan_index, const Points& displacements,
-                            NearbyTriangles* nearby) const {
+                            NearbyTriangles* nearby, int stride) const {
+  CHECK_GE(stride, 1);
   PairOptions pair_options;
   pair_options.max_normal_angle_deg = options_.max_normal_angle_deg;
   pair_options.reject_scan_boundary = options_.reject_scan_boundary;
@@ -179,8 +180,21 @@ Pairs FitSession::FindPairs(const SurfaceIndex& scan_index, const Points& displa
   pair_options.max_distance = options_.max_distance * template_size_;
   pair_options.max_distance_median_multiple = options_.max_distance_median_multiple;
   const Points positions = aligned_.positions + displacements;
-  return facefit::FindPairs(positions, VertexNormals(positions, aligned_.triangles),
-                            template_boundary_, scan_index, pair_options, nearby);
+  const Points normals = VertexNormals(positions, aligned_.triangles);
+  if (stride == 1) {
+    return facefit::FindPairs(positions, normals, template_boundary_, scan_index, pair_options,
+                              nearby);
+  }
+  const Eigen::Index count = (positions.rows() + stride - 1) / stride;
+  Points sample(count, 3), sample_normals(count, 3);
+  std::vector<bool> sample_boundary(count);
+  for (Eigen::Index k = 0; k < count; ++k) {
+    sample.row(k) = positions.row(k * stride);
+    sample_normals.row(k) = normals.row(k * stride);
+    sample_boundary[k] = template_boundary_[k * stride];
+  }
+  return facefit::FindPairs(sample, sample_normals, sample_boundary, scan_index, pair_options,
+                            nearby);
 }
 
 FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positions) {

@@ -246,9 +246,11 @@ class FitSession {
 
   // The pairs Fit() finds at rest + displacements (#V by 3, scan frame): closest points with
   // the options' rejection rules. Lets a caller solve Fit()'s first linear problem itself
-  // (facefit compare solves it with every backend). `nearby`: see facefit::FindPairs.
+  // (facefit compare solves it with every backend). `nearby`: see facefit::FindPairs. With
+  // stride > 1, the pairs of vertices 0, stride, 2 stride, ... only (normals still of the whole
+  // deformed template): a cheaper sample of the misfit (tracking compares starts by it).
   Pairs FindPairs(const SurfaceIndex& scan_index, const Points& displacements,
-                  NearbyTriangles* nearby = nullptr) const;
+                  NearbyTriangles* nearby = nullptr, int stride = 1) const;
 
   // The template in the scan's frame (the rest shape).
   const Mesh& aligned_template() const { return aligned_; }

@@ -100,6 +100,9 @@ void HeadCaseOptions::Check() const {
                     std::to_string(angle));
     }
   }
+  if (!(pixel_size_mm > 0.0 && pixel_size_mm <= 100.0)) {
+    ThrowExpected(where + "pixel_size_mm", "a size in (0, 100] mm", std::to_string(pixel_size_mm));
+  }
 }
 
 namespace {
@@ -129,8 +132,9 @@ Eigen::Vector3d DrawAxisScale(double max_anisotropy, Random* person) {
 
 // The scanner's options for a head: it has its own scalp, ears and neck, so hair and shoulders
 // would float off it; no random turn about an arbitrary axis.
-CaseOptions HeadScanOptions() {
+CaseOptions HeadScanOptions(double pixel_size_mm) {
   CaseOptions options;
+  options.scanner.pixel_size_mm = pixel_size_mm;
   options.distractors.scalp = false;
   options.distractors.hair = false;
   options.distractors.ears = false;
@@ -187,7 +191,7 @@ HeadCase MakeHeadCase(const HeadModel& model, const Mesh& template_mesh, std::ui
   head.positions = head.positions * axis_scale.asDiagonal();
   description << ", axis scales " << axis_scale.x() << " " << axis_scale.y() << " " << axis_scale.z();
 
-  CaseOptions case_options = HeadScanOptions();
+  CaseOptions case_options = HeadScanOptions(options.pixel_size_mm);
   case_options.max_yaw_deg = options.max_yaw_deg;
   case_options.max_pitch_deg = options.max_pitch_deg;
   case_options.max_roll_deg = options.max_roll_deg;
@@ -243,7 +247,7 @@ void WriteHeadSequence(const std::string& dir, const HeadModel& model, const Mes
       head.positions += w * model.expressions[e - model.expression_names.begin()];
     }
     head.positions = head.positions * axis_scale.asDiagonal();
-    CaseOptions case_options = HeadScanOptions();
+    CaseOptions case_options = HeadScanOptions(options.pixel_size_mm);
     case_options.max_yaw_deg = case_options.max_pitch_deg = case_options.max_roll_deg = 0.0;
     case_options.head_turn_deg =
         Eigen::Vector3d(head_motion_deg * std::sin(2 * M_PI * t),

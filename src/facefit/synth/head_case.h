@@ -51,6 +51,9 @@ struct HeadCaseOptions {
   double max_yaw_deg = 20.0;
   double max_pitch_deg = 20.0;
   double max_roll_deg = 10.0;
+  // The scanner's pixel footprint (ScannerOptions::pixel_size_mm), mm. Default 0.7: a whole
+  // head of 80-85k points; 1.15 gives about 30k. In (0, 100].
+  double pixel_size_mm = 0.7;
 
   // Throws InputError naming the field when a value is out of range.
   void Check() const;

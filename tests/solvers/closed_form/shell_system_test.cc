@@ -225,6 +225,44 @@ TEST_P(ShellSystemTest, AKeptFactorPreconditionsConjugateGradientsTowardTheNewMi
   EXPECT_THROW(kept.Precondition(6.0, 3.0, 2.0, w, reuse), InputError);
 }
 
+TEST_P(ShellSystemTest, AFactorKeptForItsOwnCoefficientsPreconditionsTheNewWeights) {
+  const Mesh mesh = BumpyGrid(12, 6.0);
+  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
+  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.4);
+  ShellSystemOptions options;
+  options.energy = GetParam();
+  const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 19);
+  Eigen::VectorXd changed = w;
+  for (int i : {4, 9, 33, 80, 101, 120}) changed[i] = 1.0 - changed[i];  // A new frame's pairs.
+  ShellSystem system(ops, options);
+  system.Factorize(6.0, 3.0, 2.0, w);
+  FactorReuse reuse;
+  reuse.update_own = false;
+  EXPECT_TRUE(system.KeepsFactor(6.0, 3.0, 2.0, reuse));
+  const Eigen::MatrixXd exact = FreshSolution(ops, options, 6.0, 3.0, 2.0, changed, t);
+  const Eigen::MatrixXd start = system.Solve(t);  // The old weights' minimiser.
+  double last_error = (start - exact).norm();
+  for (const int steps : {1, 2, 4}) {
+    reuse.cg_steps = steps;
+    EXPECT_TRUE(system.Precondition(6.0, 3.0, 2.0, changed, reuse));
+    const Eigen::MatrixXd x = system.Solve(t, &start);
+    const double error = (x - exact).norm();
+    // Six of 169 weights changed: the old factor is a close preconditioner (measured: the error
+    // falls by 0.04-0.15 from the old minimiser with one step, then by 0.03 or less).
+    EXPECT_LT(error, 0.3 * last_error) << steps << " steps";
+    EXPECT_LE(system.Energy(x, t).total(), system.Energy(start, t).total());
+    last_error = error;
+  }
+  EXPECT_LT(last_error, 1e-6 * exact.norm());
+  EXPECT_EQ(system.num_factorizations(), 1);
+  EXPECT_EQ(system.num_updates(), 0);
+  // The default follows the weights exactly instead.
+  reuse.update_own = true;
+  EXPECT_FALSE(system.Precondition(6.0, 3.0, 2.0, changed, reuse));
+  EXPECT_GE(system.num_updates(), 1);
+  EXPECT_LT((system.Solve(t) - exact).norm(), 1e-10 * exact.norm());
+}
+
 TEST_P(ShellSystemTest, AFactorMadeAheadIsTakenOverAndUpdatedToTheNewWeights) {
   const Mesh mesh = BumpyGrid(12, 6.0);
   const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
