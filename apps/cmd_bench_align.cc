@@ -695,6 +695,8 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
   const bool stretched_rest = StretchedRestFromFlags();
   const Stopwatch stopwatch;
   double generation_seconds = 0.0;
+  VerdictTemplate judged;
+  const Mesh* judged_template = nullptr;  // The template `judged` was made of.
   for (int index = 0; index < source.size(); ++index) {
     const Stopwatch generation_stopwatch;
     const BenchCase c = source.Make(index);
@@ -702,10 +704,12 @@ int RunBenchAlign(const std::vector<std::string>& positional) {
     case_sets.push_back(c.set);
     scan_vertices.push_back(c.scan.num_vertices());
     const bool penalty = IsPenaltySet(c.set);
-    // The template's core and mirror pairs (~45 ms on the ICT template, beside its fits of about a
-    // second each, untimed).
-    const VerdictTemplate judged =
-        penalty ? MakeVerdictTemplate(*c.template_mesh, VerdictOptions()) : VerdictTemplate();
+    // The template's core and mirror pairs (~45 ms on the ICT template, untimed), made again only
+    // when a case brings another template (the source owns each set's template).
+    if (penalty && c.template_mesh != judged_template) {
+      judged = MakeVerdictTemplate(*c.template_mesh, VerdictOptions());
+      judged_template = c.template_mesh;
+    }
     const FitErrors truth_fit =
         penalty ? FitErrorsMm(c, judged, StretchedSimilarity::FromSim3(c.truth), fit_options)
                 : FitErrors();

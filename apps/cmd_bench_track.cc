@@ -163,10 +163,9 @@ std::string TrackedFlags(const TrackOptions& options) {
                 "--track_rigid_iterations=%d, --track_reanchor=%s, --track_predict=%s, normal "
                 "test %g degrees",
                 schedule.stages, schedule.iterations_per_stage, schedule.iteration_taper,
-                schedule.ks_start / schedule.ks_end,
-                options.next.factor_reuse.update_own ? "true" : "false", options.rigid_iterations,
-                options.reanchor ? "true" : "false", options.predict ? "true" : "false",
-                options.next.max_normal_angle_deg);
+                schedule.stiffness_ratio(), options.next.factor_reuse.update_own ? "true" : "false",
+                options.rigid_iterations, options.reanchor ? "true" : "false",
+                options.predict ? "true" : "false", options.next.max_normal_angle_deg);
   return text;
 }
 

@@ -202,13 +202,9 @@ Sim3 RigidUpdate(const Points& previous, const Triangles& triangles, const Surfa
                  const ShellFitOptions& fit, double size, int iterations) {
   constexpr int kSample = 1000;  // Queries per round: ~1 ms, and plenty for 6 unknowns.
   const int stride = std::max<int>(1, static_cast<int>(previous.rows()) / kSample);
-  const int count = static_cast<int>((previous.rows() + stride - 1) / stride);
-  const Points all_normals = VertexNormals(previous, triangles);
-  Points source(count, 3), normals(count, 3);
-  for (int i = 0; i < count; ++i) {
-    source.row(i) = previous.row(i * stride);
-    normals.row(i) = all_normals.row(i * stride);
-  }
+  const auto sampled = Eigen::seqN(0, (previous.rows() + stride - 1) / stride, stride);
+  const Points source = previous(sampled, Eigen::all);
+  const Points normals = VertexNormals(previous, triangles)(sampled, Eigen::all);
   PairOptions rules;
   rules.max_normal_angle_deg = fit.max_normal_angle_deg;
   rules.reject_scan_boundary = fit.reject_scan_boundary;
@@ -499,7 +495,7 @@ TrackSummary TrackSequence(const Mesh& template_mesh, const std::string& templat
             {"shell_stages", options.next.schedule.stages},
             {"shell_iterations", options.next.schedule.iterations_per_stage},
             {"iteration_taper", options.next.schedule.iteration_taper},
-            {"stiffness_ratio", options.next.schedule.ks_start / options.next.schedule.ks_end},
+            {"stiffness_ratio", options.next.schedule.stiffness_ratio()},
             {"factor_updates", options.next.factor_reuse.update_own},
             {"velocity_weight", options.velocity_weight},
             {"acceleration_weight", options.acceleration_weight}};

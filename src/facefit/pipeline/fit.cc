@@ -186,15 +186,11 @@ Pairs FitSession::FindPairs(const SurfaceIndex& scan_index, const Points& displa
                               nearby);
   }
   const Eigen::Index count = (positions.rows() + stride - 1) / stride;
-  Points sample(count, 3), sample_normals(count, 3);
+  const auto sampled = Eigen::seqN(0, count, stride);
   std::vector<bool> sample_boundary(count);
-  for (Eigen::Index k = 0; k < count; ++k) {
-    sample.row(k) = positions.row(k * stride);
-    sample_normals.row(k) = normals.row(k * stride);
-    sample_boundary[k] = template_boundary_[k * stride];
-  }
-  return facefit::FindPairs(sample, sample_normals, sample_boundary, scan_index, pair_options,
-                            nearby);
+  for (Eigen::Index k = 0; k < count; ++k) sample_boundary[k] = template_boundary_[k * stride];
+  return facefit::FindPairs(positions(sampled, Eigen::all), normals(sampled, Eigen::all),
+                            sample_boundary, scan_index, pair_options, nearby);
 }
 
 FitResult FitSession::Fit(const SurfaceIndex& scan, const Points* initial_positions) {

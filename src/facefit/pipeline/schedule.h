@@ -41,6 +41,9 @@ struct ScheduleOptions {
   // tapered schedule"). 0 gives every stage N, as the paper (configs/paper.flags).
   double iteration_taper = 0.5;
 
+  // The first stage's stretch coefficient over the last's, >= 1 once Check() passes.
+  double stiffness_ratio() const { return ks_start / ks_end; }
+
   // Throws InputError naming the field when a value is out of range or contradicts another
   // (ks_end > ks_start, ...).
   void Check() const;

@@ -76,6 +76,23 @@ Eigen::MatrixXd FreshSolution(const ShellOperators& ops, const ShellSystemOption
   return fresh.Solve(t);
 }
 
+// What most tests below solve: a bumpy grid, its operators, smooth targets, and the options of
+// the test's energy.
+struct GridProblem {
+  Mesh mesh;
+  ShellOperators ops;
+  Eigen::MatrixXd t;
+  ShellSystemOptions options;
+};
+GridProblem MakeGridProblem(int n, double size, double amplitude, ShellEnergy energy) {
+  GridProblem problem;
+  problem.mesh = BumpyGrid(n, size);
+  problem.ops = ComputeShellOperators(problem.mesh.positions, problem.mesh.triangles);
+  problem.t = SmoothTargets(problem.mesh.positions, amplitude);
+  problem.options.energy = energy;
+  return problem;
+}
+
 class ShellSystemTest : public ::testing::TestWithParam<ShellEnergy> {};
 
 TEST_P(ShellSystemTest, EveryBackendReachesTheMinimiser) {
@@ -115,11 +132,7 @@ TEST_P(ShellSystemTest, EveryBackendReachesTheMinimiser) {
 }
 
 TEST_P(ShellSystemTest, RefactorisingWithNewCoefficientsEqualsAFreshSystem) {
-  const Mesh mesh = BumpyGrid(10, 5.0);
-  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
-  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.5);
-  ShellSystemOptions options;
-  options.energy = GetParam();
+  const auto [mesh, ops, t, options] = MakeGridProblem(10, 5.0, 0.5, GetParam());
   ShellSystem reused(ops, options);
   reused.Factorize(50.0, 20.0, 2.0, SomeWeights(mesh.num_vertices(), 0.9, 2));
   const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.5, 3);
@@ -132,11 +145,7 @@ TEST_P(ShellSystemTest, RefactorisingWithNewCoefficientsEqualsAFreshSystem) {
 
 TEST_P(ShellSystemTest, LowRankUpdateOfTheFactorEqualsARefactorisation) {
   // A fit iteration changes a few pair weights; CHOLMOD then updates/downdates the factor.
-  const Mesh mesh = BumpyGrid(14, 8.0);
-  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
-  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.7);
-  ShellSystemOptions options;
-  options.energy = GetParam();
+  const auto [mesh, ops, t, options] = MakeGridProblem(14, 8.0, 0.7, GetParam());
   ShellSystem updated(ops, options);
   Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.6, 7);
   updated.Factorize(5.0, 2.0, 2.0, w);
@@ -155,11 +164,7 @@ TEST_P(ShellSystemTest, LowRankUpdateOfTheFactorEqualsARefactorisation) {
 TEST_P(ShellSystemTest, FactorisationsAndUpdatesInAnyOrderMatchAFreshSystem) {
   // CHOLMOD refactorises in place and updates a copy of the factor: every step must leave the
   // factor of exactly the current matrix, whatever came before it.
-  const Mesh mesh = BumpyGrid(12, 6.0);
-  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
-  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.4);
-  ShellSystemOptions options;
-  options.energy = GetParam();
+  const auto [mesh, ops, t, options] = MakeGridProblem(12, 6.0, 0.4, GetParam());
   ShellSystem reused(ops, options);
   Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 11);
   struct Step {
@@ -184,12 +189,8 @@ TEST_P(ShellSystemTest, FactorisationsAndUpdatesInAnyOrderMatchAFreshSystem) {
 }
 
 TEST_P(ShellSystemTest, AKeptFactorPreconditionsConjugateGradientsTowardTheNewMinimiser) {
-  const Mesh mesh = BumpyGrid(12, 6.0);
-  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
-  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.4);
+  const auto [mesh, ops, t, options] = MakeGridProblem(12, 6.0, 0.4, GetParam());
   const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 13);
-  ShellSystemOptions options;
-  options.energy = GetParam();
   ShellSystem fresh(ops, options);
   fresh.Factorize(6.0, 3.0, 2.0, w);
   const Eigen::MatrixXd exact = fresh.Solve(t);
@@ -226,11 +227,7 @@ TEST_P(ShellSystemTest, AKeptFactorPreconditionsConjugateGradientsTowardTheNewMi
 }
 
 TEST_P(ShellSystemTest, AFactorKeptForItsOwnCoefficientsPreconditionsTheNewWeights) {
-  const Mesh mesh = BumpyGrid(12, 6.0);
-  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
-  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.4);
-  ShellSystemOptions options;
-  options.energy = GetParam();
+  const auto [mesh, ops, t, options] = MakeGridProblem(12, 6.0, 0.4, GetParam());
   const Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 19);
   Eigen::VectorXd changed = w;
   for (int i : {4, 9, 33, 80, 101, 120}) changed[i] = 1.0 - changed[i];  // A new frame's pairs.
@@ -264,11 +261,7 @@ TEST_P(ShellSystemTest, AFactorKeptForItsOwnCoefficientsPreconditionsTheNewWeigh
 }
 
 TEST_P(ShellSystemTest, AFactorMadeAheadIsTakenOverAndUpdatedToTheNewWeights) {
-  const Mesh mesh = BumpyGrid(12, 6.0);
-  const ShellOperators ops = ComputeShellOperators(mesh.positions, mesh.triangles);
-  const Eigen::MatrixXd t = SmoothTargets(mesh.positions, 0.4);
-  ShellSystemOptions options;
-  options.energy = GetParam();
+  const auto [mesh, ops, t, options] = MakeGridProblem(12, 6.0, 0.4, GetParam());
   Eigen::VectorXd w = SomeWeights(mesh.num_vertices(), 0.7, 17);
   ShellSystem system(ops, options);
   system.Factorize(16.0, 6.0, 2.0, w);
