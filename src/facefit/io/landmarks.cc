@@ -8,6 +8,7 @@
 #include "facefit/io/file_bytes.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/text_lines.h"
 
 namespace facefit {
 namespace {
@@ -15,14 +16,9 @@ namespace {
 // Calls `visit(line_number, fields)` for every non-blank line with its comment removed, the
 // fields split at `separators`.
 template <typename Visit>
-void ForEachLine(const std::string& text, const char* separators, bool hash_comments, Visit visit) {
-  size_t pos = 0;
-  int line_number = 0;
-  while (pos < text.size()) {
-    const size_t end = std::min(text.find('\n', pos), text.size());
-    std::string_view line(text.data() + pos, end - pos);
-    pos = end + 1;
-    ++line_number;
+void ForEachFields(const std::string& text, const char* separators, bool hash_comments,
+                   Visit visit) {
+  ForEachLine(text, [&](int line_number, std::string_view line) {
     if (hash_comments) line = line.substr(0, line.find('#'));
     std::vector<std::string_view> fields;
     size_t i = 0;
@@ -33,7 +29,7 @@ void ForEachLine(const std::string& text, const char* separators, bool hash_comm
       if (i > start) fields.push_back(line.substr(start, i - start));
     }
     if (!fields.empty()) visit(line_number, fields);
-  }
+  });
 }
 
 Points ToPoints(const std::vector<double>& flat) {
@@ -60,7 +56,7 @@ BndLandmarks ReadBnd(const std::string& path) {
   const std::string text = ReadFileBytes(path);
   BndLandmarks landmarks;
   std::vector<double> flat;
-  ForEachLine(text, " \t\r,", true, [&](int line, const std::vector<std::string_view>& fields) {
+  ForEachFields(text, " \t\r,", true, [&](int line, const std::vector<std::string_view>& fields) {
     const std::string where = path + ":" + std::to_string(line);
     if (fields.size() != 3 && fields.size() != 4) {
       ThrowExpected(where, "'index x y z'", std::to_string(fields.size()) + " fields");
@@ -75,7 +71,8 @@ BndLandmarks ReadBnd(const std::string& path) {
       id = static_cast<int>(value);
     }
     landmarks.ids.push_back(id);
-    for (size_t k = fields.size() - 3; k < fields.size(); ++k) flat.push_back(FiniteField(fields[k], where));
+    for (size_t k = fields.size() - 3; k < fields.size(); ++k)
+      flat.push_back(FiniteField(fields[k], where));
   });
   if (landmarks.ids.empty()) ThrowExpected(path, "'index x y z' lines", "none (empty file)");
   landmarks.positions = ToPoints(flat);
@@ -86,7 +83,7 @@ Points ReadLandmarkCsv(const std::string& path) {
   const std::string text = ReadFileBytes(path);
   std::vector<double> flat;
   bool first = true;
-  ForEachLine(text, " \t\r,;", false, [&](int line, const std::vector<std::string_view>& fields) {
+  ForEachFields(text, " \t\r,;", false, [&](int line, const std::vector<std::string_view>& fields) {
     const std::string where = path + ":" + std::to_string(line);
     double ignored;
     const bool numeric = ParseDouble(fields[0], &ignored);
@@ -95,7 +92,8 @@ Points ReadLandmarkCsv(const std::string& path) {
       return;
     }
     first = false;
-    if (fields.size() != 3) ThrowExpected(where, "'x,y,z'", std::to_string(fields.size()) + " fields");
+    if (fields.size() != 3)
+      ThrowExpected(where, "'x,y,z'", std::to_string(fields.size()) + " fields");
     for (const std::string_view field : fields) flat.push_back(FiniteField(field, where));
   });
   if (flat.empty()) ThrowExpected(path, "'x,y,z' lines", "none (empty file)");
@@ -123,9 +121,10 @@ void WriteLandmarkCsv(const std::string& path, const Points& positions) {
 std::vector<int> ReadVertexIndexList(const std::string& path) {
   const std::string text = ReadFileBytes(path);
   std::vector<int> indices;
-  ForEachLine(text, " \t\r,", true, [&](int line, const std::vector<std::string_view>& fields) {
+  ForEachFields(text, " \t\r,", true, [&](int line, const std::vector<std::string_view>& fields) {
     const std::string where = path + ":" + std::to_string(line);
-    if (fields.size() != 1) ThrowExpected(where, "one vertex index", std::to_string(fields.size()) + " fields");
+    if (fields.size() != 1)
+      ThrowExpected(where, "one vertex index", std::to_string(fields.size()) + " fields");
     long long value;
     if (!ParseInt(fields[0], &value) || value < 0 || value > std::numeric_limits<int>::max()) {
       ThrowExpected(where, "a vertex index >= 0", "'" + Quote(fields[0]) + "'");

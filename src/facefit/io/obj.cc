@@ -16,6 +16,7 @@
 #include "facefit/mesh/normals.h"
 #include "facefit/util/atomic_file.h"
 #include "facefit/util/errors.h"
+#include "facefit/util/text_lines.h"
 
 namespace facefit {
 namespace {
@@ -45,21 +46,15 @@ struct ObjScan {
 // them with the line, checks polygon sizes, and parses the numbers (correctly rounded).
 ObjScan ScanObj(const std::string& text, const std::string& path) {
   ObjScan scan;
-  size_t pos = 0;
-  int line_number = 0;
-  while (pos < text.size()) {
-    const size_t end = std::min(text.find('\n', pos), text.size());
-    std::string_view line(text.data() + pos, end - pos);
-    pos = end + 1;
-    ++line_number;
+  ForEachLine(text, [&](int line_number, std::string_view line) {
     size_t start = line.find_first_not_of(" \t\r");
-    if (start == std::string_view::npos) continue;
+    if (start == std::string_view::npos) return;
     line.remove_prefix(start);
     const bool is_vertex = line.size() > 1 && line[0] == 'v' && (line[1] == ' ' || line[1] == '\t');
     const bool is_attribute = line.size() > 2 && line[0] == 'v' && (line[1] == 't' || line[1] == 'n') &&
                               (line[2] == ' ' || line[2] == '\t');
     const bool is_face = line.size() > 1 && line[0] == 'f' && (line[1] == ' ' || line[1] == '\t');
-    if (!is_vertex && !is_attribute && !is_face) continue;
+    if (!is_vertex && !is_attribute && !is_face) return;
     TokenScanner tokens(line.substr(is_attribute ? 3 : 2), path);
     std::string_view token;
     double numbers[7];
@@ -99,10 +94,12 @@ ObjScan ScanObj(const std::string& text, const std::string& path) {
       }
       scan.positions.insert(scan.positions.end(), numbers, numbers + 3);
       scan.all_vertices_colored &= (count >= 6);
-      if (scan.all_vertices_colored) scan.colors.insert(scan.colors.end(), numbers + 3, numbers + 6);
+      if (scan.all_vertices_colored)
+        scan.colors.insert(scan.colors.end(), numbers + 3, numbers + 6);
       ++scan.num_vertices;
     } else if (is_attribute && line[1] == 't') {
-      if (count < 1 || count > 3) ThrowExpected(where, "'vt u [v [w]]'", std::to_string(count) + " numbers");
+      if (count < 1 || count > 3)
+        ThrowExpected(where, "'vt u [v [w]]'", std::to_string(count) + " numbers");
       scan.texcoords.push_back(numbers[0]);
       scan.texcoords.push_back(count >= 2 ? numbers[1] : 0.0);
     } else if (is_attribute) {
@@ -114,7 +111,7 @@ ObjScan ScanObj(const std::string& text, const std::string& path) {
       }
       scan.face_lines.push_back(line_number);
     }
-  }
+  });
   if (scan.num_vertices == 0) {
     ThrowExpected(path, "at least one 'v' line", text.empty() ? "an empty file" : "none");
   }
